@@ -23,6 +23,7 @@ SOURCES = [
     "csrc/nm_kelvin.c",
     "csrc/nm_line.c",
     "csrc/nm_contact.c",
+    "csrc/nm_jac.c",
     "csrc/nm_record.c",
     "csrc/nm_solver.c",
     "csrc/nm_linsol.c",

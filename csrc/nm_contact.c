@@ -33,41 +33,45 @@
 /* Output fields: penetration, penetration rate, force, hysteresis state. */
 enum { CO_U = 0, CO_RATE = 1, CO_F = 2, CO_H = 3 };
 
-/* Rate at which the trial force relaxes onto a branch, 1/s (a 0.1 ms time
- * constant: fast against impact time scales, slow enough for explicit
- * steps of 25 us). */
-#define NM_CONTACT_RELAX 1e4
-
-static void contact_one(const nm_model *m, nm_data *d, int e) {
-  int b1 = m->contact_body[2 * e], b2 = m->contact_body[2 * e + 1], c = m->contact_curve[e];
-  double *out = d->contact_out + NM_CONTACT_NFIELD * e;
-  double x1[3], x2[3], n[3], dx[3], v1[3], v2[3], dv[3];
-
-  /* geometry: plane point and normal of body 1, contact point of body 2 */
+/* World contact point x2, normal n and penetration u of contact e. */
+static double contact_geometry(const nm_model *m, const nm_data *d, int e, double *x2, double *n) {
+  int b1 = m->contact_body[2 * e], b2 = m->contact_body[2 * e + 1];
+  double x1[3], dx[3];
   nm_mulmv3(x1, d->xmat + 9 * b1, m->contact_pos + 6 * e);
   nm_addto3(x1, d->xpos + 3 * b1);
   nm_mulmv3(x2, d->xmat + 9 * b2, m->contact_pos + 6 * e + 3);
   nm_addto3(x2, d->xpos + 3 * b2);
   nm_sub3(dx, x2, x1);
-  double u;
   if (m->contact_shape[e] == NM_CONTACT_PLANE) {
     nm_mulmv3(n, d->xmat + 9 * b1, m->contact_normal + 3 * e);
-    u = -nm_dot3(dx, n);
-  } else { /* radial normal: toward the centre in a socket, away from it on a ball */
-    double dist = nm_norm3(dx), R = m->contact_radius[e];
-    int socket = m->contact_shape[e] == NM_CONTACT_CONCAVE_SPHERE;
-    if (dist > 1e-12) nm_scl3(n, dx, (socket ? -1.0 : 1.0) / dist);
-    else nm_zero3(n);
-    u = socket ? dist - R : R - dist;
+    return -nm_dot3(dx, n);
   }
+  /* radial normal: toward the centre in a socket, away from it on a ball */
+  double dist = nm_norm3(dx), R = m->contact_radius[e];
+  int socket = m->contact_shape[e] == NM_CONTACT_CONCAVE_SPHERE;
+  if (dist > 1e-12) nm_scl3(n, dx, (socket ? -1.0 : 1.0) / dist);
+  else nm_zero3(n);
+  return socket ? dist - R : R - dist;
+}
+
+/* Loading branch F_L(u) (zero without penetration; never pulls). */
+static double loading_branch(const nm_model *m, int e, double u) {
+  return u > 0 ? fmax(0.0, m->contact_dynfac[e] * nm_curve_eval(m, m->contact_curve[e], u)) : 0.0;
+}
+
+static void contact_one(const nm_model *m, nm_data *d, int e) {
+  int b1 = m->contact_body[2 * e], b2 = m->contact_body[2 * e + 1];
+  double *out = d->contact_out + NM_CONTACT_NFIELD * e;
+  double x2[3], n[3], v1[3], v2[3], dv[3];
+  double u = contact_geometry(m, d, e, x2, n);
   nm_point_velocity(d, b1, x2, v1);
   nm_point_velocity(d, b2, x2, v2);
   nm_sub3(dv, v2, v1);
   double rate = -nm_dot3(n, dv);
 
   /* branches and the hysteretic force */
-  double fac = m->contact_dynfac[e], r = m->contact_unload[e], s = m->contact_slope[e];
-  double FL = u > 0 ? fmax(0.0, fac * nm_curve_eval(m, c, u)) : 0.0, FU = r * FL; /* never pulls */
+  double r = m->contact_unload[e], s = m->contact_slope[e];
+  double FL = loading_branch(m, e, u), FU = r * FL;
   double h = d->z[m->contact_zadr[e]];
   double F = h > FL ? FL : h < FU ? FU : h;
   d->zdot[m->contact_zadr[e]] = s * rate - NM_CONTACT_RELAX * (h - F);
@@ -87,4 +91,31 @@ static void contact_one(const nm_model *m, nm_data *d, int e) {
 
 void nm_contact_loads(const nm_model *m, nm_data *d) {
   for (int e = 0; e < m->size.ncontact; e++) contact_one(m, d, e);
+}
+
+/* Tangents (nm_jac.c): the penetration's gradient g_c of every contact,
+ * whether the force follows h (inside the band) or a branch, and that
+ * branch's slope as a stiffness along the normal. */
+void nm_contact_tangents(const nm_model *m, nm_data *d) {
+  for (int e = 0; e < m->size.ncontact; e++) {
+    int b1 = m->contact_body[2 * e], b2 = m->contact_body[2 * e + 1];
+    double x2[3], n[3], mn[3];
+    double u = contact_geometry(m, d, e, x2, n);
+    nm_scl3(mn, n, -1.0);
+    nm_jdir_begin(m, d); /* u' = -n . (v2(x2) - v1(x2)) */
+    nm_jdir_point(m, d, b2, x2, mn);
+    nm_jdir_point(m, d, b1, x2, n);
+    nm_jdir_gradient(m, d, d->jac_gc + (size_t)e * m->nv);
+    double FL = loading_branch(m, e, u), FU = m->contact_unload[e] * FL, h = d->z[m->contact_zadr[e]];
+    double inband = 0, slope = 0;
+    if (FL > 0) {
+      double dFL = m->contact_dynfac[e] * nm_curve_slope(m, m->contact_curve[e], u);
+      if (h > FL) slope = dFL;
+      else if (h < FU) slope = m->contact_unload[e] * dFL;
+      else inband = 1;
+    }
+    d->jac_cinfo[2 * e] = inband;
+    d->jac_cinfo[2 * e + 1] = slope;
+    nm_jdir_end(m, d, slope, 0.0);
+  }
 }

@@ -249,8 +249,15 @@ typedef struct {
   double *t, *scale;
 } nm_loads;
 
+/* Jacobian of the implicit (CVODE) integrators' Newton iteration */
+typedef enum {
+  NM_JAC_DQ = 0,       /* CVODE's difference quotients: one evaluation per state */
+  NM_JAC_TANGENT = 1   /* element tangents (nm_jacobian): about one evaluation's cost */
+} nm_jacobian_kind;
+
 typedef struct {
   nm_integrator method;
+  nm_jacobian_kind jacobian;   /* implicit integrators only */
   double rtol, atol;
   double max_step;             /* 0 = unlimited (adaptive) */
   double first_step;           /* 0 = solver's choice */
@@ -291,6 +298,19 @@ typedef struct {
 
   /* tree algorithm workspace (body frame spatial quantities) */
   double *ws;                  /* see nm_tree.c */
+
+  /* Jacobian workspace (nm_jac.c): world body Jacobians, body-space
+   * stiffness and damping, mass matrix, per-contact gradients */
+  double *jac_body;            /* 6 nbody x nv: world twist (w; v at origin) per joint velocity */
+  double *jac_wk, *jac_wc;     /* 6 nbody x 6 nbody: sum of k w w^T and c w w^T over element directions */
+  double *jac_mass;            /* nv x nv: mass matrix, then its Cholesky factor */
+  double *jac_k, *jac_c;       /* nv x nv: generalized stiffness and damping, then M^-1 times them */
+  double *jac_tmp;             /* 6 nbody x nv */
+  double *jac_gc;              /* ncontact x nv: gradient of each contact's penetration */
+  double *jac_cinfo;           /* ncontact x 2: force slope in h (0/1), force slope in u (clamped), N/m */
+  double *jac_dirw;            /* 6 nbody: one element direction's body-space gradient */
+  int *jac_dirslot, *jac_dirbody; /* nbody each: slot of a body in the direction (-1 = none), bodies in it */
+  int jac_dirn;                /* bodies in the current direction */
 
   /* inputs */
   double *excitation;          /* nline x 3: neural input u0, u1, onset t_on of muscles */
@@ -378,6 +398,13 @@ void nm_field_eval(const nm_field *f, double t, double g[3]);
 /* state derivative for integrators: ydot = f(t, y). */
 nm_status nm_rhs(const nm_model *m, nm_data *d, double t, const double *y,
                  double *ydot, nm_error *err);
+
+/* Approximate Jacobian df/dy at (t, y), column-major with leading
+ * dimension ld, from the element tangents (nm_jac.c): exact in the
+ * element laws' stiffness, damping and hysteresis states, without the
+ * geometric, gravity and inertial terms. Evaluates the model once. */
+nm_status nm_jacobian(const nm_model *m, nm_data *d, double t, const double *y,
+                      double *J, int ld, nm_error *err);
 
 /* recording */
 nm_record *nm_record_alloc(const nm_model *m, int nout, const double *times,

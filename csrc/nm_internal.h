@@ -43,6 +43,27 @@ static inline void nm_point_velocity(const nm_data *d, int b, const double *x, d
   nm_add3(vel, d->xvel + 3 * b, wxr);
 }
 
+/* World twist Jacobians of all bodies (6 nbody x nv, row-major). */
+void nm_tree_body_jacobians(const nm_model *m, const nm_data *d, double *J);
+
+/* Element tangents for nm_jacobian (nm_jac.c): each family describes its
+ * load directions; a direction is begun, given its body-space gradient
+ * point by point, and ended with its stiffness k = df/ds and damping
+ * c = df/ds' (added to d->jac_wk, d->jac_wc). */
+void nm_kelvin_tangents(const nm_model *m, nm_data *d);
+void nm_line_tangents(const nm_model *m, nm_data *d);
+void nm_contact_tangents(const nm_model *m, nm_data *d);
+void nm_jdir_begin(const nm_model *m, nm_data *d);
+void nm_jdir_point(const nm_model *m, nm_data *d, int b, const double *x, const double *a);
+void nm_jdir_angular(const nm_model *m, nm_data *d, int b, const double *a);
+void nm_jdir_gradient(const nm_model *m, const nm_data *d, double *g);
+void nm_jdir_end(const nm_model *m, nm_data *d, double k, double c);
+
+/* Rate at which a contact's trial force relaxes onto a branch, 1/s (a 0.1
+ * ms time constant: fast against impact time scales, slow enough for
+ * explicit steps of 25 us); see nm_contact.c. */
+#define NM_CONTACT_RELAX 1e4
+
 /* Track the element with the largest load for error messages. */
 void nm_note_load(nm_data *d, int family, int index, double load);
 

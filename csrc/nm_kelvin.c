@@ -106,3 +106,42 @@ static void kelvin_one(const nm_model *m, nm_data *d, int e) {
 void nm_kelvin_loads(const nm_model *m, nm_data *d) {
   for (int e = 0; e < m->size.nkelvin; e++) kelvin_one(m, d, e);
 }
+
+/* Tangents (nm_jac.c): translation k along frame 1's axis k at the origin
+ * of frame 2; rotation k about R1 E^-T e_k (the direction whose moment the
+ * Bryant rate k takes its power from). */
+void nm_kelvin_tangents(const nm_model *m, nm_data *d) {
+  for (int e = 0; e < m->size.nkelvin; e++) {
+    int b1 = m->kelvin_body[2 * e], b2 = m->kelvin_body[2 * e + 1];
+    const double *out = d->kelvin_out + NM_KELVIN_NFIELD * e;
+    double R1[9], R2[9], x1[3], x2[3];
+    kelvin_frame(m, d, e, 0, R1, x1);
+    kelvin_frame(m, d, e, 1, R2, x2);
+    double ca = cos(out[KO_PHI]), sa = sin(out[KO_PHI]);
+    double cb = cos(out[KO_PHI + 1]), sb = sin(out[KO_PHI + 1]);
+    for (int k = 0; k < 6; k++) {
+      int c = m->kelvin_curve[6 * e + k];
+      double stiff = c >= 0 ? m->kelvin_dynfac[e] * nm_curve_slope(m, c, out[k]) : 0.0;
+      double a[3], na[3];
+      nm_jdir_begin(m, d);
+      if (k < 3) {
+        a[0] = R1[k], a[1] = R1[3 + k], a[2] = R1[6 + k];
+        nm_scl3(na, a, -1.0);
+        nm_jdir_point(m, d, b2, x2, a);
+        nm_jdir_point(m, d, b1, x2, na);
+      } else {
+        double e3[3] = {0, 0, 0}, tl[3];
+        e3[k - 3] = 1;
+        double h = (e3[2] - sb * e3[0]) / cb;
+        tl[0] = e3[0];
+        tl[1] = ca * e3[1] - sa * h;
+        tl[2] = sa * e3[1] + ca * h;
+        nm_mulmv3(a, R1, tl);
+        nm_scl3(na, a, -1.0);
+        nm_jdir_angular(m, d, b2, a);
+        nm_jdir_angular(m, d, b1, na);
+      }
+      nm_jdir_end(m, d, stiff, m->kelvin_damping[6 * e + k]);
+    }
+  }
+}

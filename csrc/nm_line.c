@@ -76,6 +76,22 @@ static double ligament_tension(const nm_model *m, int e, double eps, double epsd
   return epsdot > 0 ? elastic * (1.0 + m->line_ratecoef[e] * epsdot) : elastic;
 }
 
+/* Tension of line e at length len and lengthening rate `rate`; fills the
+ * activation and the active and passive forces of muscles into out. */
+static double line_tension(const nm_model *m, nm_data *d, int e, double len, double rate, double *out) {
+  int c = m->line_curve[e];
+  double rest = m->line_rest[e], elong = len - rest, T;
+  out[LO_ACT] = out[LO_FCE] = 0.0;
+  if (m->line_law[e] == NM_LINE_LIGAMENT) /* slack below zero strain, dampers included */
+    T = elong < 0 ? 0.0 : ligament_tension(m, e, elong / rest, rate / rest) + m->line_damping[e] * rate;
+  else if (m->line_law[e] == NM_LINE_MUSCLE)
+    T = muscle_tension(m, d, e, len, rate, out) + m->line_damping[e] * rate;
+  else
+    T = (c >= 0 ? m->line_dynfac[e] * nm_curve_eval(m, c, elong) : 0.0) + m->line_damping[e] * rate;
+  if (m->line_tension_only[e] && T < 0) T = 0;
+  return T;
+}
+
 /* unit vector and length of segment a -> b (zero vector if degenerate) */
 static double segment(const double *a, const double *b, double *u) {
   nm_sub3(u, b, a);
@@ -107,16 +123,7 @@ static void line_one(const nm_model *m, nm_data *d, int e) {
   }
 
   /* tension */
-  int c = m->line_curve[e];
-  double rest = m->line_rest[e], elong = len - rest, T;
-  out[LO_ACT] = out[LO_FCE] = 0.0;
-  if (m->line_law[e] == NM_LINE_LIGAMENT) /* slack below zero strain, dampers included */
-    T = elong < 0 ? 0.0 : ligament_tension(m, e, elong / rest, rate / rest) + m->line_damping[e] * rate;
-  else if (m->line_law[e] == NM_LINE_MUSCLE)
-    T = muscle_tension(m, d, e, len, rate, out) + m->line_damping[e] * rate;
-  else
-    T = (c >= 0 ? m->line_dynfac[e] * nm_curve_eval(m, c, elong) : 0.0) + m->line_damping[e] * rate;
-  if (m->line_tension_only[e] && T < 0) T = 0;
+  double rest = m->line_rest[e], elong = len - rest, T = line_tension(m, d, e, len, rate, out);
   if (m->line_law[e] != NM_LINE_MUSCLE) out[LO_FPE] = T;
   out[LO_LEN] = len;
   out[LO_ELONG] = elong;
@@ -139,4 +146,30 @@ static void line_one(const nm_model *m, nm_data *d, int e) {
 
 void nm_line_loads(const nm_model *m, nm_data *d) {
   for (int e = 0; e < m->size.nline; e++) line_one(m, d, e);
+}
+
+/* Tangents (nm_jac.c): the length's gradient, point k along
+ * u_{k-1} - u_k, and the tension's slopes in length and rate by central
+ * differences of the law (piecewise laws have no derivative at their
+ * kinks; the difference gives the mean of the two sides). */
+void nm_line_tangents(const nm_model *m, nm_data *d) {
+  for (int e = 0; e < m->size.nline; e++) {
+    int adr = m->line_adr[e], n = m->line_npoint[e];
+    const double *xp = d->linept_xpos + 3 * adr, *dir = d->linept_dir + 3 * adr, *out = d->line_out + NM_LINE_NFIELD * e;
+    double len = out[LO_LEN], rate = out[LO_RATE], scratch[NM_LINE_NFIELD];
+    double dl = 1e-6 * m->line_rest[e], dr = 1e-6 * m->line_rest[e]; /* 1e-6 strain, 1e-6 strain/s */
+    double k = (line_tension(m, d, e, len + dl, rate, scratch) - line_tension(m, d, e, len - dl, rate, scratch)) /
+               (2 * dl);
+    double c = (line_tension(m, d, e, len, rate + dr, scratch) - line_tension(m, d, e, len, rate - dr, scratch)) /
+               (2 * dr);
+    if (k == 0 && c == 0) continue;
+    nm_jdir_begin(m, d);
+    for (int p = 0; p < n; p++) {
+      double a[3] = {0, 0, 0};
+      if (p > 0) nm_addto3(a, dir + 3 * (p - 1));
+      if (p + 1 < n) nm_subfrom3(a, dir + 3 * p);
+      nm_jdir_point(m, d, m->linept_body[adr + p], xp + 3 * p, a);
+    }
+    nm_jdir_end(m, d, k, c);
+  }
 }

@@ -377,14 +377,21 @@ static void Simulation_dealloc(SimulationObject *self) {
 }
 
 static int Simulation_init(SimulationObject *self, PyObject *args, PyObject *kwds) {
-  static char *kwlist[] = {"model", "method", "rtol", "atol", "max_step", "first_step", "step", "max_num_steps", NULL};
+  static char *kwlist[] = {"model", "method", "rtol", "atol", "max_step", "first_step", "step", "max_num_steps",
+                           "jacobian", NULL};
   PyObject *model;
   nm_options opt;
   nm_options_default(&opt);
-  int method = (int)opt.method;
-  if (!PyArg_ParseTupleAndKeywords(args, kwds, "O!|idddddl", kwlist, &ModelType, &model, &method, &opt.rtol,
-                                   &opt.atol, &opt.max_step, &opt.first_step, &opt.step, &opt.max_num_steps))
+  int method = (int)opt.method, jacobian = (int)opt.jacobian;
+  if (!PyArg_ParseTupleAndKeywords(args, kwds, "O!|idddddli", kwlist, &ModelType, &model, &method, &opt.rtol,
+                                   &opt.atol, &opt.max_step, &opt.first_step, &opt.step, &opt.max_num_steps,
+                                   &jacobian))
     return -1;
+  if (jacobian != NM_JAC_DQ && jacobian != NM_JAC_TANGENT) {
+    PyErr_Format(PyExc_ValueError, "unknown Jacobian code %d", jacobian);
+    return -1;
+  }
+  opt.jacobian = (nm_jacobian_kind)jacobian;
   if (self->d) {
     PyErr_SetString(PyExc_RuntimeError, "Simulation cannot be initialized twice");
     return -1;
@@ -714,6 +721,58 @@ static PyObject *Simulation_evaluate(SimulationObject *self, PyObject *args) {
   return out;
 }
 
+/* State derivative f(t, y), or with jacobian=True the element-tangent
+ * Jacobian df/dy (nm_jacobian), at a given state; the simulation's own
+ * state is left as it was. */
+static PyObject *Simulation_derivative(SimulationObject *self, PyObject *args, PyObject *kwds) {
+  static char *kwlist[] = {"t", "state", "jacobian", NULL};
+  double t;
+  PyObject *so;
+  int want_jac = 0;
+  if (!PyArg_ParseTupleAndKeywords(args, kwds, "dO|p", kwlist, &t, &so, &want_jac)) return NULL;
+  if (!sim_ready(self)) return NULL;
+  const nm_model *m = self->model->m;
+  PyArrayObject *s = (PyArrayObject *)PyArray_FROMANY(so, NPY_DOUBLE, 1, 1, NPY_ARRAY_CARRAY | NPY_ARRAY_FORCECAST);
+  if (!s) return NULL;
+  if (PyArray_SIZE(s) != m->nstate) {
+    PyErr_Format(PyExc_ValueError, "state: expected %d values, got %zd", m->nstate, (Py_ssize_t)PyArray_SIZE(s));
+    Py_DECREF(s);
+    return NULL;
+  }
+  npy_intp n = m->nstate, dims[2] = {n, n};
+  PyObject *out = want_jac ? PyArray_SimpleNew(2, dims, NPY_DOUBLE) : PyArray_SimpleNew(1, &n, NPY_DOUBLE);
+  double *saved = (double *)malloc(sizeof(double) * (size_t)(n ? n : 1));
+  if (!out || !saved) {
+    Py_XDECREF(out);
+    Py_DECREF(s);
+    free(saved);
+    return PyErr_NoMemory();
+  }
+  nm_data *d = self->d;
+  double t0 = d->t;
+  memcpy(saved, d->state, sizeof(double) * (size_t)n);
+  nm_error err = {NM_OK, ""};
+  double *y = (double *)PyArray_DATA(s), *o = (double *)PyArray_DATA((PyArrayObject *)out);
+  /* the C Jacobian is column-major: fill the transpose, then swap the array's axes */
+  nm_status st = want_jac ? nm_jacobian(m, d, t, y, o, (int)n, &err) : nm_rhs(m, d, t, y, o, &err);
+  memcpy(d->state, saved, sizeof(double) * (size_t)n);
+  d->t = t0;
+  free(saved);
+  Py_DECREF(s);
+  if (st) {
+    Py_DECREF(out);
+    return raise_status(&err);
+  }
+  if (want_jac) {
+    PyObject *tr = PyArray_Transpose((PyArrayObject *)out, NULL);
+    Py_DECREF(out);
+    if (!tr) return NULL;
+    out = PyArray_FROMANY(tr, NPY_DOUBLE, 2, 2, NPY_ARRAY_CARRAY | NPY_ARRAY_ENSURECOPY);
+    Py_DECREF(tr);
+  }
+  return out;
+}
+
 /* Seconds per right-hand-side evaluation at the current state, measured
  * over n evaluations in C (for benchmarks; the GIL is released). */
 static PyObject *Simulation_time_rhs(SimulationObject *self, PyObject *args) {
@@ -764,6 +823,8 @@ static PyMethodDef Simulation_methods[] = {
     {"get_state", (PyCFunction)Simulation_get_state, METH_NOARGS, "get_state() -> (t, state)"},
     {"run", (PyCFunction)Simulation_run, METH_VARARGS, "run(times, t_end) -> Record"},
     {"evaluate", (PyCFunction)Simulation_evaluate, METH_VARARGS, "evaluate(t, state) -> dict"},
+    {"derivative", (PyCFunction)(void (*)(void))Simulation_derivative, METH_VARARGS | METH_KEYWORDS,
+     "derivative(t, state, jacobian=False) -> f(t, y), or the element-tangent Jacobian df/dy (n x n)"},
     {NULL, NULL, 0, NULL}};
 
 static PyTypeObject SimulationType = {

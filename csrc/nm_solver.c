@@ -38,6 +38,7 @@ const char *nm_sundials_version(void) { return SUNDIALS_VERSION; }
 
 void nm_options_default(nm_options *opt) {
   opt->method = NM_INT_CVODE_BDF;
+  opt->jacobian = NM_JAC_DQ;
   opt->rtol = 1e-6;
   opt->atol = 1e-8;
   opt->max_step = 0;
@@ -65,6 +66,19 @@ static int rhs_cb(sunrealtype t, N_Vector y, N_Vector ydot, void *user) {
   }
   c->rhs_err = e;
   return st == NM_ERR_SOLVER ? 1 : -1; /* 1: recoverable, the solver retries a smaller step */
+}
+
+/* Newton-matrix Jacobian from the element tangents (nm_jacobian) */
+static int jac_cb(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *user, N_Vector t1, N_Vector t2,
+                  N_Vector t3) {
+  (void)fy, (void)t1, (void)t2, (void)t3;
+  solver_ctx *c = (solver_ctx *)user;
+  nm_error e;
+  nm_status st = nm_jacobian(c->m, c->d, t, N_VGetArrayPointer(y), SUNDenseMatrix_Data(J),
+                             (int)SUNDenseMatrix_LData(J) / (int)SUNDenseMatrix_Columns(J), &e);
+  if (st == NM_OK) return 0;
+  c->rhs_err = e;
+  return st == NM_ERR_SOLVER ? 1 : -1;
 }
 
 #if SUNDIALS_VERSION_MAJOR >= 7
@@ -176,6 +190,7 @@ static nm_status run_cvode(const nm_model *m, nm_data *d, const nm_options *opt,
   memcpy(N_VGetArrayPointer(y), d->state, sizeof(double) * (size_t)n);
   if ((flag = CVodeInit(mem, rhs_cb, d->t, y)) || (flag = CVodeSVtolerances(mem, opt->rtol, atol)) ||
       (flag = CVodeSetUserData(mem, &c)) || (flag = CVodeSetLinearSolver(mem, LS, A)) ||
+      (opt->jacobian == NM_JAC_TANGENT && (flag = CVodeSetJacFn(mem, jac_cb))) ||
       (flag = CVodeSetMaxNumSteps(mem, opt->max_num_steps)) || (flag = CVodeSetStopTime(mem, t_end)) ||
       (opt->max_step > 0 && (flag = CVodeSetMaxStep(mem, opt->max_step))) ||
       (opt->first_step > 0 && (flag = CVodeSetInitStep(mem, opt->first_step)))) {

@@ -439,3 +439,40 @@ nm_status nm_tree_accelerations(const nm_model *m, nm_data *d, nm_error *err) {
   }
   return NM_OK;
 }
+
+/* World twist Jacobians of every body: rows (w; v at the body origin) of
+ * body i are J[6 i .. 6 i + 5] (each nv long) with (w; v) = J v. A child
+ * carries its parent's rows shifted to its origin (v + w x r) plus its own
+ * joint's motion subspace in world axes. Needs nm_tree_kinematics. */
+void nm_tree_body_jacobians(const nm_model *m, const nm_data *d, double *J) {
+  int nv = m->nv;
+  for (int i = 0; i < m->size.nbody; i++) {
+    double *Ji = J + (size_t)6 * i * nv;
+    int p = m->body_parent[i];
+    memset(Ji, 0, sizeof(double) * 6 * (size_t)nv);
+    if (m->body_joint[i] == NM_JOINT_PRESCRIBED) continue;
+    if (p >= 0) {
+      const double *Jp = J + (size_t)6 * p * nv;
+      double r[3];
+      nm_sub3(r, d->xpos + 3 * i, d->xpos + 3 * p);
+      for (int j = 0; j < nv; j++) {
+        double w0 = Jp[j], w1 = Jp[nv + j], w2 = Jp[2 * nv + j];
+        Ji[j] = w0, Ji[nv + j] = w1, Ji[2 * nv + j] = w2;
+        Ji[3 * nv + j] = Jp[3 * nv + j] + w1 * r[2] - w2 * r[1];
+        Ji[4 * nv + j] = Jp[4 * nv + j] + w2 * r[0] - w0 * r[2];
+        Ji[5 * nv + j] = Jp[5 * nv + j] + w0 * r[1] - w1 * r[0];
+      }
+    }
+    const double *S = ws(d, i) + WS_S, *R = d->xmat + 9 * i;
+    for (int k = 0; k < m->body_nv[i]; k++) {
+      double a[3], l[3];
+      int j = m->body_vadr[i] + k;
+      nm_mulmv3(a, R, S + 6 * k);
+      nm_mulmv3(l, R, S + 6 * k + 3);
+      for (int c = 0; c < 3; c++) {
+        Ji[(size_t)c * nv + j] += a[c];
+        Ji[(size_t)(3 + c) * nv + j] += l[c];
+      }
+    }
+  }
+}

@@ -17,6 +17,7 @@ from ._channels import BODY_FIELDS, CONTACT_FIELDS, KELVIN_FIELDS, LINE_FIELDS
 SimulationError = _core.SimulationError
 
 INTEGRATORS = {"cvode_bdf": 0, "cvode_adams": 1, "arkode_erk": 2, "rk4": 3}
+JACOBIANS = {"dq": 0, "tangent": 1}
 MOTION_CHANNELS = ("x", "y", "z", "rx", "ry", "rz")
 
 
@@ -241,6 +242,13 @@ class Simulation:
         Fixed step of RK4, s.
     max_num_steps : int
         Limit on the steps of one run.
+    jacobian : {"dq", "tangent"}
+        Jacobian of the CVODE integrators' Newton iteration: CVODE's
+        difference quotients (one model evaluation per state) or the
+        element tangents (``"tangent"``: about one evaluation; exact in
+        the element laws, without geometric and inertial terms; see
+        docs/design.md). Changes the work, not the answer beyond the
+        tolerance.
     motion : Motion, optional
         Prescribed root motion (default: at rest in its reference pose).
     gravity : array_like
@@ -252,14 +260,17 @@ class Simulation:
     """
 
     def __init__(self, model, integrator="cvode_bdf", rtol=1e-6, atol=1e-8, max_step=0.0, first_step=0.0,
-                 step=1e-5, max_num_steps=1_000_000, motion=None, gravity=(0.0, 0.0, 0.0),
+                 step=1e-5, max_num_steps=1_000_000, jacobian="dq", motion=None, gravity=(0.0, 0.0, 0.0),
                  field_histories=None):
         if integrator not in INTEGRATORS:
             raise ValueError(f"unknown integrator '{integrator}' (one of {', '.join(INTEGRATORS)})")
+        if jacobian not in JACOBIANS:
+            raise ValueError(f"unknown jacobian '{jacobian}' (one of {', '.join(JACOBIANS)})")
         self.model = model
         self.integrator = integrator
         self._core = _core.Simulation(model._core, INTEGRATORS[integrator], float(rtol), float(atol),
-                                      float(max_step), float(first_step), float(step), int(max_num_steps))
+                                      float(max_step), float(first_step), float(step), int(max_num_steps),
+                                      JACOBIANS[jacobian])
         if motion is not None:
             self.set_motion(motion)
         self.set_field(gravity, field_histories)

@@ -205,7 +205,7 @@ static const char *integrator_name(nm_integrator method) {
 
 /* Run the model with one integrator; returns the status and writes the
  * final body positions (NBODY x 3) of the last output. */
-static nm_status run_one(const nm_model *m, nm_integrator method, double final_pos[3 * NBODY]) {
+static nm_status run_one(const nm_model *m, nm_integrator method, nm_jacobian_kind jac, double final_pos[3 * NBODY]) {
   nm_error err = {NM_OK, ""};
   nm_data *d = nm_data_alloc(m, &err);
   CHECK(d != NULL, "nm_data_alloc: %s", err.msg);
@@ -220,6 +220,7 @@ static nm_status run_one(const nm_model *m, nm_integrator method, double final_p
     nm_options opt;
     nm_options_default(&opt);
     opt.method = method;
+    opt.jacobian = jac;
     opt.rtol = 1e-7;
     opt.atol = 1e-9;
     opt.step = 5e-5; /* RK4: 1000 steps, error far below the tolerance below */
@@ -316,10 +317,12 @@ static void test_integrators_agree(void) {
   if (!m) return;
   nm_status st = NM_OK;
   if (st == NM_OK) {
-    const nm_integrator methods[4] = {NM_INT_CVODE_BDF, NM_INT_CVODE_ADAMS, NM_INT_ARKODE_ERK, NM_INT_RK4};
-    double pos[4][3 * NBODY];
+    const nm_integrator methods[5] = {NM_INT_CVODE_BDF, NM_INT_CVODE_ADAMS, NM_INT_ARKODE_ERK, NM_INT_RK4,
+                                      NM_INT_CVODE_BDF};
+    double pos[5][3 * NBODY];
     int ok = 1;
-    for (int k = 0; k < 4; k++) ok &= run_one(m, methods[k], pos[k]) == NM_OK;
+    for (int k = 0; k < 5; k++) /* the last: BDF with the element-tangent Jacobian */
+      ok &= run_one(m, methods[k], k == 4 ? NM_JAC_TANGENT : NM_JAC_DQ, pos[k]) == NM_OK;
     if (ok) {
       /* All four solve the same ODE: the adaptive ones at rtol 1e-8 and
        * atol 1e-10, RK4 at h = 20 us (omega h ~ 0.03 for the ~1000 rad/s
@@ -329,13 +332,13 @@ static void test_integrators_agree(void) {
        * a lost input or a skipped output. */
       const double tol = 1e-4; /* m */
       double z0 = pos[0][3 * B_C5 + 2];
-      printf("C5 final z: bdf %.9f adams %.9f erk %.9f rk4 %.9f m\n", pos[0][3 * B_C5 + 2],
-             pos[1][3 * B_C5 + 2], pos[2][3 * B_C5 + 2], pos[3][3 * B_C5 + 2]);
-      for (int k = 1; k < 4; k++)
+      printf("C5 final z: bdf %.9f adams %.9f erk %.9f rk4 %.9f bdf-tangent %.9f m\n", pos[0][3 * B_C5 + 2],
+             pos[1][3 * B_C5 + 2], pos[2][3 * B_C5 + 2], pos[3][3 * B_C5 + 2], pos[4][3 * B_C5 + 2]);
+      for (int k = 1; k < 5; k++)
         CHECK(fabs(pos[k][3 * B_C5 + 2] - z0) < tol, "%s vs cvode_bdf: C5 final z %.9g vs %.9g",
               integrator_name(methods[k]), pos[k][3 * B_C5 + 2], z0);
       /* the same holds for every coordinate of every body */
-      for (int k = 1; k < 4; k++) {
+      for (int k = 1; k < 5; k++) {
         double maxdiff = 0;
         for (int i = 0; i < 3 * NBODY; i++) maxdiff = fmax(maxdiff, fabs(pos[k][i] - pos[0][i]));
         CHECK(maxdiff < tol, "%s vs cvode_bdf: largest final position difference %g m",

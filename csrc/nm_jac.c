@@ -1,0 +1,339 @@
+/* Approximate Jacobian of the state derivative from the element tangents.
+ *
+ * Why: CVODE's difference-quotient Jacobian costs one model evaluation per
+ * state (151 for the neck), and the neck's kinks (contacts closing,
+ * ligaments going slack) make CVODE ask for hundreds of them per impact.
+ * This one costs about one evaluation.
+ *
+ * Every element load is a sum over "directions": a scalar deformation s
+ * (a line's length, a contact's penetration, one Kelvin coordinate) whose
+ * rate is s' = sum_b w_b . V_b over the bodies it touches (V_b = (w; v)
+ * the world twist of body b at its origin, w_b = (r x a; a) for a point
+ * direction a at arm r, (a; 0) for an angular one), and a scalar load f
+ * that acts on the bodies as -f w_b (virtual power). With the world body
+ * Jacobians V_b = J_b v, the generalized force is Q = -f g with
+ * g = sum_b J_b^T w_b, and the element's tangent stiffness and damping are
+ * -(df/ds) g g^T and -(df/ds') g g^T. They are summed in body space
+ * (W = sum k w w^T, 6 nbody square) and mapped once: K = -J^T W J.
+ *
+ * The state derivative's Jacobian is then
+ *   d qdot / d(q, v)  exact (quaternion kinematics),
+ *   d vdot / dq ~ M^-1 K P,  d vdot / dv ~ M^-1 C,  d vdot / dh = M^-1 (-g_c)
+ *   for a contact inside its hysteresis band,
+ *   d h' / dv = s g_c^T,  d h' / dq = k (dF/du) g_c^T P on a branch,
+ *   d h' / dh = -k (1 - [inside the band]),
+ * with P the map from the coordinates q to small joint displacements
+ * (quaternions to rotation vectors). Left out: the change of the element
+ * directions with the configuration (geometric stiffness, of order
+ * load / length), gravity and velocity-product terms and the change of
+ * the mass matrix. They are small against 1 / (h gamma)^2 at the steps
+ * the neck takes; the Newton iteration corrects for them, and an
+ * integrator's answer does not depend on its Newton matrix beyond its
+ * tolerance (tests compare this Jacobian with difference quotients and
+ * runs with either).
+ */
+#include <math.h>
+#include <string.h>
+
+#include "nm_core.h"
+#include "nm_internal.h"
+#include "nm_math.h"
+#include "nm_util.h"
+
+/* ------------------------------------------------- element directions */
+
+void nm_jdir_begin(const nm_model *m, nm_data *d) {
+  (void)m;
+  d->jac_dirn = 0;
+}
+
+static double *dir_slot(nm_data *d, int b) {
+  int s = d->jac_dirslot[b];
+  if (s < 0) {
+    s = d->jac_dirslot[b] = d->jac_dirn++;
+    d->jac_dirbody[s] = b;
+    for (int k = 0; k < 6; k++) d->jac_dirw[6 * s + k] = 0;
+  }
+  return d->jac_dirw + 6 * s;
+}
+
+void nm_jdir_point(const nm_model *m, nm_data *d, int b, const double *x, const double *a) {
+  (void)m;
+  double r[3], rxa[3], *w = dir_slot(d, b);
+  nm_sub3(r, x, d->xpos + 3 * b);
+  nm_cross3(rxa, r, a);
+  nm_addto3(w, rxa);
+  nm_addto3(w + 3, a);
+}
+
+void nm_jdir_angular(const nm_model *m, nm_data *d, int b, const double *a) {
+  (void)m;
+  nm_addto3(dir_slot(d, b), a);
+}
+
+void nm_jdir_gradient(const nm_model *m, const nm_data *d, double *g) {
+  int nv = m->nv;
+  for (int j = 0; j < nv; j++) g[j] = 0;
+  for (int s = 0; s < d->jac_dirn; s++) {
+    const double *w = d->jac_dirw + 6 * s, *Jb = d->jac_body + (size_t)6 * d->jac_dirbody[s] * nv;
+    for (int k = 0; k < 6; k++)
+      if (w[k] != 0)
+        for (int j = 0; j < nv; j++) g[j] += w[k] * Jb[(size_t)k * nv + j];
+  }
+}
+
+void nm_jdir_end(const nm_model *m, nm_data *d, double k, double c) {
+  int n6 = 6 * m->size.nbody;
+  for (int s = 0; s < d->jac_dirn; s++) d->jac_dirslot[d->jac_dirbody[s]] = -1;
+  if (k == 0 && c == 0) return;
+  for (int s1 = 0; s1 < d->jac_dirn; s1++) {
+    const double *w1 = d->jac_dirw + 6 * s1;
+    int r0 = 6 * d->jac_dirbody[s1];
+    for (int s2 = 0; s2 < d->jac_dirn; s2++) {
+      const double *w2 = d->jac_dirw + 6 * s2;
+      int c0 = 6 * d->jac_dirbody[s2];
+      for (int i = 0; i < 6; i++) {
+        double *wk = d->jac_wk + (size_t)(r0 + i) * n6 + c0, *wc = d->jac_wc + (size_t)(r0 + i) * n6 + c0;
+        for (int j = 0; j < 6; j++) {
+          double p = w1[i] * w2[j];
+          wk[j] += k * p;
+          wc[j] += c * p;
+        }
+      }
+    }
+  }
+}
+
+/* ------------------------------------------------------ linear algebra */
+
+/* out (nv x nv) = -J^T W J, J = 6 nbody x nv, W = 6 nbody square */
+static void body_to_generalized(const nm_model *m, nm_data *d, const double *W, double *out) {
+  int n6 = 6 * m->size.nbody, nv = m->nv;
+  const double *J = d->jac_body;
+  double *T = d->jac_tmp; /* W J */
+  for (int i = 0; i < n6; i++) {
+    double *Ti = T + (size_t)i * nv;
+    for (int j = 0; j < nv; j++) Ti[j] = 0;
+    for (int k = 0; k < n6; k++) {
+      double w = W[(size_t)i * n6 + k];
+      if (w == 0) continue;
+      const double *Jk = J + (size_t)k * nv;
+      for (int j = 0; j < nv; j++) Ti[j] += w * Jk[j];
+    }
+  }
+  for (int i = 0; i < nv * nv; i++) out[i] = 0;
+  for (int k = 0; k < n6; k++) {
+    const double *Jk = J + (size_t)k * nv, *Tk = T + (size_t)k * nv;
+    for (int i = 0; i < nv; i++) {
+      double a = Jk[i];
+      if (a == 0) continue;
+      double *oi = out + (size_t)i * nv;
+      for (int j = 0; j < nv; j++) oi[j] -= a * Tk[j];
+    }
+  }
+}
+
+/* M = sum_b J_b^T I_b J_b with I_b the spatial inertia about the origin in world axes */
+static void mass_matrix(const nm_model *m, nm_data *d) {
+  int nv = m->nv;
+  double *M = d->jac_mass, *T = d->jac_tmp;
+  for (int i = 0; i < nv * nv; i++) M[i] = 0;
+  for (int b = 0; b < m->size.nbody; b++) {
+    if (m->body_nv[b] == 0 && m->body_joint[b] == NM_JOINT_PRESCRIBED) continue;
+    const double *R = d->xmat + 9 * b, *Ib = m->body_spatial + 36 * b, *Jb = d->jac_body + (size_t)6 * b * nv;
+    double Iw[36];
+    for (int bi = 0; bi < 2; bi++) /* Iw = R6 Ib R6^T, R6 = diag(R, R) */
+      for (int bj = 0; bj < 2; bj++)
+        for (int i = 0; i < 3; i++)
+          for (int j = 0; j < 3; j++) {
+            double s = 0;
+            for (int k = 0; k < 3; k++)
+              for (int l = 0; l < 3; l++) s += R[3 * i + k] * Ib[6 * (3 * bi + k) + 3 * bj + l] * R[3 * j + l];
+            Iw[6 * (3 * bi + i) + 3 * bj + j] = s;
+          }
+    for (int i = 0; i < 6; i++) /* T rows = Iw Jb */
+      for (int j = 0; j < nv; j++) {
+        double s = 0;
+        for (int k = 0; k < 6; k++) s += Iw[6 * i + k] * Jb[(size_t)k * nv + j];
+        T[(size_t)i * nv + j] = s;
+      }
+    for (int k = 0; k < 6; k++)
+      for (int i = 0; i < nv; i++) {
+        double a = Jb[(size_t)k * nv + i];
+        if (a == 0) continue;
+        for (int j = 0; j < nv; j++) M[(size_t)i * nv + j] += a * T[(size_t)k * nv + j];
+      }
+  }
+}
+
+/* In-place Cholesky (lower) of an n x n SPD matrix, row-major; -1 if not SPD. */
+static int cholesky(double *A, int n) {
+  for (int j = 0; j < n; j++) {
+    double s = A[(size_t)j * n + j];
+    for (int k = 0; k < j; k++) s -= A[(size_t)j * n + k] * A[(size_t)j * n + k];
+    if (!(s > 0)) return -1;
+    double l = sqrt(s);
+    A[(size_t)j * n + j] = l;
+    for (int i = j + 1; i < n; i++) {
+      double t = A[(size_t)i * n + j];
+      for (int k = 0; k < j; k++) t -= A[(size_t)i * n + k] * A[(size_t)j * n + k];
+      A[(size_t)i * n + j] = t / l;
+    }
+  }
+  return 0;
+}
+
+/* b <- (L L^T)^-1 b for one vector of length n with stride `stride` */
+static void cholesky_solve(const double *L, int n, double *b, int stride) {
+  for (int i = 0; i < n; i++) {
+    double s = b[(size_t)i * stride];
+    for (int k = 0; k < i; k++) s -= L[(size_t)i * n + k] * b[(size_t)k * stride];
+    b[(size_t)i * stride] = s / L[(size_t)i * n + i];
+  }
+  for (int i = n - 1; i >= 0; i--) {
+    double s = b[(size_t)i * stride];
+    for (int k = i + 1; k < n; k++) s -= L[(size_t)k * n + i] * b[(size_t)k * stride];
+    b[(size_t)i * stride] = s / L[(size_t)i * n + i];
+  }
+}
+
+/* ---------------------------------------------------- coordinate maps */
+
+/* H(q): qdot = 0.5 H(q) w for the quaternion (w, x, y, z) of a body-frame
+ * angular velocity w (nm_quat_deriv); for a unit q, w = 2 H^T qdot. */
+static void quat_h(const double *q, double H[12]) {
+  double h[12] = {-q[1], -q[2], -q[3], q[0], -q[3], q[2], q[3], q[0], -q[1], -q[2], q[1], q[0]};
+  memcpy(H, h, sizeof h);
+}
+
+/* Column c of the state's q part as a small joint displacement: writes
+ * its nv-vector P e_c into p (zero elsewhere). */
+static void coordinate_column(const nm_model *m, const nm_data *d, int i, int c, double *p) {
+  int nv = m->nv, qa = m->body_qadr[i], va = m->body_vadr[i], local = c - qa;
+  for (int j = 0; j < nv; j++) p[j] = 0;
+  int rot = -1; /* index of the quaternion's first component, relative to qa */
+  switch (m->body_joint[i]) {
+    case NM_JOINT_FREE:
+      if (local < 3) {
+        p[va + local] = 1;
+        return;
+      }
+      rot = 3;
+      break;
+    case NM_JOINT_SPHERICAL:
+      rot = 0;
+      break;
+    case NM_JOINT_REVOLUTE:
+    case NM_JOINT_TRANSLATIONAL:
+      p[va] = 1;
+      return;
+    default:
+      return;
+  }
+  const double *q = d->q + qa + rot;
+  double H[12], norm = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]), qn[4];
+  for (int k = 0; k < 4; k++) qn[k] = q[k] / norm;
+  quat_h(qn, H);
+  int col = local - rot, vr = va + rot; /* rotation dofs follow the translations */
+  for (int k = 0; k < 3; k++) p[vr + k] = 2.0 * H[3 * col + k] / norm;
+}
+
+/* ----------------------------------------------------------- assembly */
+
+static double *col(double *J, int ld, int j) { return J + (size_t)j * ld; }
+
+nm_status nm_jacobian(const nm_model *m, nm_data *d, double t, const double *y, double *J, int ld,
+                      nm_error *err) {
+  int n = m->nstate, nq = m->nq, nv = m->nv, nb = m->size.nbody, n6 = 6 * nb;
+  d->t = t;
+  if (y != d->state) memcpy(d->state, y, sizeof(double) * (size_t)n);
+  nm_status st = nm_forward(m, d, err);
+  if (st) return st;
+  for (int j = 0; j < n; j++) memset(col(J, ld, j), 0, sizeof(double) * (size_t)n);
+  if (nv == 0) return NM_OK;
+
+  /* body Jacobians and the element tangents in body space */
+  nm_tree_body_jacobians(m, d, d->jac_body);
+  for (int b = 0; b < nb; b++) d->jac_dirslot[b] = -1;
+  memset(d->jac_wk, 0, sizeof(double) * (size_t)n6 * n6);
+  memset(d->jac_wc, 0, sizeof(double) * (size_t)n6 * n6);
+  nm_kelvin_tangents(m, d);
+  nm_line_tangents(m, d);
+  nm_contact_tangents(m, d);
+
+  /* generalized stiffness and damping, times M^-1 */
+  double *K = d->jac_k, *C = d->jac_c, *L = d->jac_mass;
+  body_to_generalized(m, d, d->jac_wk, K);
+  body_to_generalized(m, d, d->jac_wc, C);
+  mass_matrix(m, d);
+  if (cholesky(L, nv) != 0)
+    return nm_fail(err, NM_ERR_SOLVER, "Jacobian: the mass matrix is not positive definite at t = %.6g s", t);
+  for (int j = 0; j < nv; j++) {
+    cholesky_solve(L, nv, K + j, nv);
+    cholesky_solve(L, nv, C + j, nv);
+  }
+
+  /* velocity columns: d qdot/dv (kinematics), d vdot/dv, d h'/dv */
+  for (int i = 0; i < nb; i++) {
+    int qa = m->body_qadr[i], va = m->body_vadr[i], type = m->body_joint[i];
+    if (type == NM_JOINT_FREE)
+      for (int k = 0; k < 3; k++) col(J, ld, nq + va + k)[qa + k] = 1.0;
+    if (type == NM_JOINT_FREE || type == NM_JOINT_SPHERICAL) { /* qdot = 0.5 H(q) w */
+      int rot = type == NM_JOINT_FREE ? 3 : 0;
+      double H[12];
+      quat_h(d->q + qa + rot, H);
+      for (int k = 0; k < 3; k++)
+        for (int r = 0; r < 4; r++) col(J, ld, nq + va + rot + k)[qa + rot + r] = 0.5 * H[3 * r + k];
+    }
+    if (type == NM_JOINT_REVOLUTE || type == NM_JOINT_TRANSLATIONAL) col(J, ld, nq + va)[qa] = 1.0;
+  }
+  for (int j = 0; j < nv; j++) {
+    double *cj = col(J, ld, nq + j);
+    for (int r = 0; r < nv; r++) cj[nq + r] = C[(size_t)r * nv + j];
+    for (int e = 0; e < m->size.ncontact; e++)
+      cj[nq + nv + m->contact_zadr[e]] = m->contact_slope[e] * d->jac_gc[(size_t)e * nv + j];
+  }
+
+  /* coordinate columns: d qdot/dq (quaternion rates), then through P */
+  double *p = d->jac_tmp; /* nv: one column of P */
+  for (int i = 0; i < nb; i++) {
+    int qa = m->body_qadr[i], va = m->body_vadr[i];
+    int rot = m->body_joint[i] == NM_JOINT_FREE ? 3 : m->body_joint[i] == NM_JOINT_SPHERICAL ? 0 : -1;
+    if (rot >= 0) { /* qdot = 0.5 q (x) (0, w): linear in q */
+      const double *w = d->v + va + rot;
+      double Wm[16] = {0, -w[0], -w[1], -w[2], w[0], 0, w[2], -w[1], w[1], -w[2], 0, w[0], w[2], w[1], -w[0], 0};
+      for (int r = 0; r < 4; r++)
+        for (int c = 0; c < 4; c++) col(J, ld, qa + rot + c)[qa + rot + r] = 0.5 * Wm[4 * r + c];
+    }
+    for (int c = qa; c < qa + m->body_nq[i]; c++) {
+      coordinate_column(m, d, i, c, p);
+      double *cj = col(J, ld, c);
+      for (int r = 0; r < nv; r++) {
+        double s = 0;
+        for (int k = 0; k < nv; k++) s += K[(size_t)r * nv + k] * p[k];
+        cj[nq + r] += s;
+      }
+      for (int e = 0; e < m->size.ncontact; e++) {
+        double slope = d->jac_cinfo[2 * e + 1];
+        if (slope == 0) continue;
+        double s = 0;
+        const double *g = d->jac_gc + (size_t)e * nv;
+        for (int k = 0; k < nv; k++) s += g[k] * p[k];
+        cj[nq + nv + m->contact_zadr[e]] += NM_CONTACT_RELAX * slope * s;
+      }
+    }
+  }
+
+  /* contact state columns */
+  for (int e = 0; e < m->size.ncontact; e++) {
+    int z = nq + nv + m->contact_zadr[e];
+    double inband = d->jac_cinfo[2 * e], *cj = col(J, ld, z);
+    cj[z] = -NM_CONTACT_RELAX * (1.0 - inband);
+    if (inband == 0) continue;
+    double *g = d->jac_tmp; /* M^-1 (-g_c) */
+    for (int k = 0; k < nv; k++) g[k] = -d->jac_gc[(size_t)e * nv + k];
+    cholesky_solve(L, nv, g, 1);
+    for (int r = 0; r < nv; r++) cj[nq + r] = g[r];
+  }
+  return NM_OK;
+}

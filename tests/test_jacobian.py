@@ -1,0 +1,173 @@
+"""The element-tangent Jacobian (csrc/nm_jac.c) against central difference
+quotients of the state derivative, and the integrations it drives against
+those with CVODE's own difference-quotient Jacobian.
+
+The tangent Jacobian leaves out the terms proportional to the loads and
+velocities through the geometry (geometric stiffness, velocity products).
+So: where every load is zero and nothing moves, it must equal the
+difference quotients in every block; in a loaded, moving neck the blocks
+that carry no such terms (kinematics, damping, contact states) must still
+match, and the integration results must not depend on which Jacobian the
+Newton iteration used.
+"""
+import numpy as np
+import pytest
+
+import neckmodel as nm
+from neckmodel import responses
+from neckmodel.model import Curve
+
+
+def difference_jacobian(sim, t, y, nq, nv):
+    """Central difference quotients of f(t, y), column by column."""
+    n = len(y)
+    J = np.zeros((n, n))
+    for j in range(n):
+        h = (1e-7 if j < nq + nv else 1e-4) * max(1.0, abs(y[j]))  # coordinates and velocities; forces (N)
+        yp, ym = y.copy(), y.copy()
+        yp[j] += h
+        ym[j] -= h
+        J[:, j] = (sim._core.derivative(t, yp) - sim._core.derivative(t, ym)) / (2 * h)
+    return J
+
+
+def blocks(model):
+    n = len(model.initial_state())
+    return {"q": slice(0, model.nq), "v": slice(model.nq, model.nq + model.nv), "z": slice(model.nq + model.nv, n)}
+
+
+def relative_error(A, B):
+    scale = np.linalg.norm(B)
+    return np.linalg.norm(A - B) / scale if scale > 0 else np.linalg.norm(A)
+
+
+def worst_column_error(A, B):
+    """Largest relative error of a column (a block's norm hides a wrong column
+    among larger ones)."""
+    scale = np.linalg.norm(B, axis=0)
+    err = np.linalg.norm(A - B, axis=0)
+    return max(err[j] / scale[j] if scale[j] > 0 else err[j] for j in range(A.shape[1]))
+
+
+def chain_builder(rest_lengths=None, kelvin_offsets=None):
+    """Fixed base -> free -> spherical -> revolute chain with Kelvin
+    elements and springs through sliding points; rest lengths and Kelvin
+    curve zeros as given (None: at the reference configuration)."""
+    b = nm.ModelBuilder()
+    b.add_body("base", parent="world", joint="fixed", mass=1.0, inertia=(0.01, 0.01, 0.01))
+    b.add_body("a", parent="base", joint="free", mass=0.5, inertia=(1e-3, 2e-3, 1.5e-3), com=(0.01, 0.0, 0.02),
+               pos=(0.0, 0.0, 0.05), quat=(0.9, 0.1, 0.3, -0.2))
+    b.add_body("b", parent="a", joint="spherical", mass=0.3, inertia=(4e-4, 3e-4, 5e-4), com=(0.0, 0.01, 0.01),
+               pos=(0.01, 0.0, 0.04))
+    b.add_body("c", parent="b", joint="revolute", axis=(0.0, 1.0, 0.0), mass=0.2, inertia=(2e-4, 2e-4, 1e-4),
+               pos=(0.0, 0.01, 0.03))
+    stiff = [2e5, 3e5, 5e5, 40.0, 60.0, 30.0]
+    for k, (b1, b2) in enumerate((("base", "a"), ("a", "b"))):
+        off = kelvin_offsets[k] if kelvin_offsets is not None else np.zeros(6)
+        b.add_kelvin(f"kelvin_{b1}_{b2}", b1, b2, pos1=(0.0, 0.01, 0.04 if b1 == "base" else 0.035),
+                     curves=[Curve([x0 - 1.0, x0 + 1.0], [-s, s]) for s, x0 in zip(stiff, off)],
+                     damping=[50.0, 60.0, 80.0, 0.02, 0.03, 0.01])
+    lines = [
+        [("base", (0.02, 0.01, 0.0)), ("a", (0.02, 0.0, 0.01)), ("b", (0.015, 0.0, 0.0)), ("c", (0.01, 0.0, 0.02))],
+        [("base", (-0.02, 0.0, 0.0)), ("c", (-0.01, 0.01, 0.02))],
+        [("a", (0.0, -0.02, 0.0)), ("b", (0.0, -0.015, 0.0)), ("c", (0.0, -0.01, 0.01))],
+    ]
+    for k, points in enumerate(lines):
+        rest = None if rest_lengths is None else float(rest_lengths[k])
+        b.add_line(f"line_{k}", points, curve=Curve.linear(4e4 + 1e4 * k), damping=30.0 + 10 * k,
+                   rest_length=rest, tension_only=False)
+    return b
+
+
+def rotated_state(model):
+    """A configuration well away from the reference: every joint turned."""
+    y = model.initial_state()
+    qa, qb, qc = (model.qslice(n) for n in "abc")
+    y[qa] = np.concatenate([[0.003, -0.002, 0.004], np.array([0.95, 0.2, -0.15, 0.1]) / 1.0])
+    y[qb] = np.array([0.9, -0.1, 0.25, 0.2])
+    y[qc] = [0.4]
+    for s in (qa, qb):  # unit quaternions, but not normalized exactly (the core normalizes them)
+        y[s][-4:] *= 1.0 / np.linalg.norm(y[s][-4:])
+    return y
+
+
+def test_tangent_is_exact_where_nothing_is_loaded():
+    """At rest in a turned configuration where every element's load is zero
+    (rest lengths and curve zeros moved there) the tangent Jacobian has
+    nothing to leave out: every block equals the difference quotients."""
+    probe = chain_builder().build()
+    y = rotated_state(probe)
+    out = nm.Simulation(probe)._core.evaluate(0.0, y)
+    lengths = out["line"].reshape(-1, 9)[:, 0]
+    deformation = out["kelvin"].reshape(-1, 18)[:, :6]
+    model = chain_builder(rest_lengths=lengths, kelvin_offsets=deformation).build()
+    sim = nm.Simulation(model)
+    loads = sim._core.evaluate(0.0, y)
+    assert np.abs(loads["bforce"]).max() < 1e-9  # truly unloaded
+    J = sim._core.derivative(0.0, y, jacobian=True)
+    Jd = difference_jacobian(sim, 0.0, y, model.nq, model.nv)
+    parts = blocks(model)
+    for rn in ("q", "v"):
+        for cn in ("q", "v"):
+            err = worst_column_error(J[parts[rn], parts[cn]], Jd[parts[rn], parts[cn]])
+            assert err < 1e-6, f"block d{rn}dot/d{cn}: relative error {err:.2e} in a column"
+    assert np.linalg.norm(Jd[parts["v"], parts["q"]]) > 1e3  # the stiffness block is there to compare
+
+
+@pytest.fixture(scope="module")
+def neck_mid_impact():
+    """The full active neck 120 ms into the NBDL frontal impact: contacts
+    closed, ligaments and muscles loaded, everything moving."""
+    model = nm.load_model()
+    sim = nm.Simulation(model, rtol=1e-3, atol=1e-3, jacobian="tangent", motion=nm.pulses.nbdl_frontal_t1())
+    sim.set_activation(1.0, onset=0.073)
+    sim.run(0.12, t_out=[0.0, 0.12])
+    t, y = sim._core.get_state()
+    return model, sim, t, y
+
+
+def test_tangent_matches_difference_quotients_in_the_neck(neck_mid_impact):
+    """Kinematics, damping and the contacts' hysteresis states carry no
+    left-out terms and match the difference quotients; the stiffness
+    blocks carry the geometric terms the tangent leaves out (reported,
+    bounded)."""
+    model, sim, t, y = neck_mid_impact
+    J = sim._core.derivative(t, y, jacobian=True)
+    Jd = difference_jacobian(sim, t, y, model.nq, model.nv)
+    parts = blocks(model)
+    exact = {("q", "q"): 1e-8, ("q", "v"): 1e-8, ("v", "v"): 1e-4, ("v", "z"): 1e-8, ("z", "v"): 1e-6,
+             ("z", "z"): 1e-8}
+    for (rn, cn), tol in exact.items():
+        err = relative_error(J[parts[rn], parts[cn]], Jd[parts[rn], parts[cn]])
+        assert err < tol, f"block d{rn}dot/d{cn}: relative error {err:.2e}"
+    assert np.all(J[parts["q"], parts["z"]] == 0) and np.all(Jd[parts["q"], parts["z"]] == 0)
+    # the approximate blocks: measured 0.21 (accelerations) and 0.61 (contact
+    # states, whose rate s u' carries the normal's turning times a 1e8 N/m slope)
+    assert relative_error(J[parts["v"], parts["q"]], Jd[parts["v"], parts["q"]]) < 0.3
+    assert relative_error(J[parts["z"], parts["q"]], Jd[parts["z"], parts["q"]]) < 0.8
+
+
+def peak_head_angle(res):
+    angle = np.degrees(responses.relative_rotation(res, "T1", "C0")[:, 1])
+    return angle.max()
+
+
+@pytest.mark.parametrize("activation", [0.0, 1.0])
+def test_answer_does_not_depend_on_the_newton_jacobian(activation):
+    """The 300 ms NBDL frontal impact with either Jacobian: same head
+    rotation to well within the tolerance, with a fraction of the model
+    evaluations for the tangent one."""
+    model = nm.load_model()
+    runs = {jac: nm.scenarios.nbdl_frontal(model, activation=activation, rtol=1e-4, atol=1e-4, jacobian=jac)
+            for jac in ("dq", "tangent")}
+    a, b = (peak_head_angle(runs[j]) for j in ("dq", "tangent"))
+    assert abs(a - b) < 1e-3 * abs(a)
+    ra = np.degrees(responses.relative_rotation(runs["dq"], "T1", "C0")[:, 1])
+    rb = np.degrees(responses.relative_rotation(runs["tangent"], "T1", "C0")[:, 1])
+    assert np.abs(ra - rb).max() < 0.05  # degrees, over the whole history
+    assert runs["tangent"].nrhs < runs["dq"].nrhs / 3
+
+
+def test_bad_jacobian_name():
+    with pytest.raises(ValueError, match="unknown jacobian 'exact'"):
+        nm.Simulation(nm.load_model("vanderhorst2002_ligamentous"), jacobian="exact")
