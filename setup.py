@@ -54,7 +54,7 @@ if found_lapack:
     define_macros.append(("NM_HAVE_LAPACK", "1"))
 
 is_msvc = sysconfig.get_platform().startswith("win")
-extra_compile_args = [] if is_msvc else ["-std=c11", "-Wall", "-Wextra", "-O2"]
+extra_compile_args = [] if is_msvc else ["-std=c11", "-Wall", "-Wextra", "-O3"]
 
 core = Extension(
     "neckmodel._core",

@@ -255,9 +255,16 @@ typedef enum {
   NM_JAC_TANGENT = 1   /* element tangents (nm_jacobian): about one evaluation's cost */
 } nm_jacobian_kind;
 
+/* Linear solver of the implicit integrators' Newton systems */
+typedef enum {
+  NM_LS_BLOCK = 0,     /* eliminate coordinates and contact states, solve the velocities densely */
+  NM_LS_DENSE = 1      /* one dense LU of the whole system */
+} nm_linear_solver;
+
 typedef struct {
   nm_integrator method;
   nm_jacobian_kind jacobian;   /* implicit integrators only */
+  nm_linear_solver linear_solver; /* implicit integrators only */
   double rtol, atol;
   double max_step;             /* 0 = unlimited (adaptive) */
   double first_step;           /* 0 = solver's choice */

@@ -58,7 +58,7 @@ static double *dir_slot(nm_data *d, int b) {
 }
 
 void nm_jdir_point(const nm_model *m, nm_data *d, int b, const double *x, const double *a) {
-  (void)m;
+  if (m->body_joint[b] == NM_JOINT_PRESCRIBED) return; /* its twist is no state's: a zero Jacobian row */
   double r[3], rxa[3], *w = dir_slot(d, b);
   nm_sub3(r, x, d->xpos + 3 * b);
   nm_cross3(rxa, r, a);
@@ -67,7 +67,7 @@ void nm_jdir_point(const nm_model *m, nm_data *d, int b, const double *x, const 
 }
 
 void nm_jdir_angular(const nm_model *m, nm_data *d, int b, const double *a) {
-  (void)m;
+  if (m->body_joint[b] == NM_JOINT_PRESCRIBED) return;
   nm_addto3(dir_slot(d, b), a);
 }
 
@@ -183,17 +183,29 @@ static int cholesky(double *A, int n) {
   return 0;
 }
 
-/* b <- (L L^T)^-1 b for one vector of length n with stride `stride` */
-static void cholesky_solve(const double *L, int n, double *b, int stride) {
+/* B <- (L L^T)^-1 B for B with n rows of ncol contiguous values each */
+static void cholesky_solve_rows(const double *L, int n, double *B, int ncol) {
   for (int i = 0; i < n; i++) {
-    double s = b[(size_t)i * stride];
-    for (int k = 0; k < i; k++) s -= L[(size_t)i * n + k] * b[(size_t)k * stride];
-    b[(size_t)i * stride] = s / L[(size_t)i * n + i];
+    double *bi = B + (size_t)i * ncol;
+    for (int k = 0; k < i; k++) {
+      double l = L[(size_t)i * n + k];
+      if (l == 0) continue;
+      const double *bk = B + (size_t)k * ncol;
+      for (int j = 0; j < ncol; j++) bi[j] -= l * bk[j];
+    }
+    double inv = 1.0 / L[(size_t)i * n + i];
+    for (int j = 0; j < ncol; j++) bi[j] *= inv;
   }
   for (int i = n - 1; i >= 0; i--) {
-    double s = b[(size_t)i * stride];
-    for (int k = i + 1; k < n; k++) s -= L[(size_t)k * n + i] * b[(size_t)k * stride];
-    b[(size_t)i * stride] = s / L[(size_t)i * n + i];
+    double *bi = B + (size_t)i * ncol;
+    for (int k = i + 1; k < n; k++) {
+      double l = L[(size_t)k * n + i];
+      if (l == 0) continue;
+      const double *bk = B + (size_t)k * ncol;
+      for (int j = 0; j < ncol; j++) bi[j] -= l * bk[j];
+    }
+    double inv = 1.0 / L[(size_t)i * n + i];
+    for (int j = 0; j < ncol; j++) bi[j] *= inv;
   }
 }
 
@@ -206,17 +218,17 @@ static void quat_h(const double *q, double H[12]) {
   memcpy(H, h, sizeof h);
 }
 
-/* Column c of the state's q part as a small joint displacement: writes
- * its nv-vector P e_c into p (zero elsewhere). */
-static void coordinate_column(const nm_model *m, const nm_data *d, int i, int c, double *p) {
-  int nv = m->nv, qa = m->body_qadr[i], va = m->body_vadr[i], local = c - qa;
-  for (int j = 0; j < nv; j++) p[j] = 0;
+/* Column c of the state's q part as a small joint displacement P e_c:
+ * its nonzero entries (at most 3) as indices idx into v and values val;
+ * returns their count. */
+static int coordinate_column(const nm_model *m, const nm_data *d, int i, int c, int *idx, double *val) {
+  int qa = m->body_qadr[i], va = m->body_vadr[i], local = c - qa;
   int rot = -1; /* index of the quaternion's first component, relative to qa */
   switch (m->body_joint[i]) {
     case NM_JOINT_FREE:
       if (local < 3) {
-        p[va + local] = 1;
-        return;
+        idx[0] = va + local, val[0] = 1;
+        return 1;
       }
       rot = 3;
       break;
@@ -225,17 +237,18 @@ static void coordinate_column(const nm_model *m, const nm_data *d, int i, int c,
       break;
     case NM_JOINT_REVOLUTE:
     case NM_JOINT_TRANSLATIONAL:
-      p[va] = 1;
-      return;
+      idx[0] = va, val[0] = 1;
+      return 1;
     default:
-      return;
+      return 0;
   }
   const double *q = d->q + qa + rot;
   double H[12], norm = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]), qn[4];
   for (int k = 0; k < 4; k++) qn[k] = q[k] / norm;
   quat_h(qn, H);
   int col = local - rot, vr = va + rot; /* rotation dofs follow the translations */
-  for (int k = 0; k < 3; k++) p[vr + k] = 2.0 * H[3 * col + k] / norm;
+  for (int k = 0; k < 3; k++) idx[k] = vr + k, val[k] = 2.0 * H[3 * col + k] / norm;
+  return 3;
 }
 
 /* ----------------------------------------------------------- assembly */
@@ -268,10 +281,8 @@ nm_status nm_jacobian(const nm_model *m, nm_data *d, double t, const double *y, 
   mass_matrix(m, d);
   if (cholesky(L, nv) != 0)
     return nm_fail(err, NM_ERR_SOLVER, "Jacobian: the mass matrix is not positive definite at t = %.6g s", t);
-  for (int j = 0; j < nv; j++) {
-    cholesky_solve(L, nv, K + j, nv);
-    cholesky_solve(L, nv, C + j, nv);
-  }
+  cholesky_solve_rows(L, nv, K, nv);
+  cholesky_solve_rows(L, nv, C, nv);
 
   /* velocity columns: d qdot/dv (kinematics), d vdot/dv, d h'/dv */
   for (int i = 0; i < nb; i++) {
@@ -295,7 +306,6 @@ nm_status nm_jacobian(const nm_model *m, nm_data *d, double t, const double *y, 
   }
 
   /* coordinate columns: d qdot/dq (quaternion rates), then through P */
-  double *p = d->jac_tmp; /* nv: one column of P */
   for (int i = 0; i < nb; i++) {
     int qa = m->body_qadr[i], va = m->body_vadr[i];
     int rot = m->body_joint[i] == NM_JOINT_FREE ? 3 : m->body_joint[i] == NM_JOINT_SPHERICAL ? 0 : -1;
@@ -306,19 +316,22 @@ nm_status nm_jacobian(const nm_model *m, nm_data *d, double t, const double *y, 
         for (int c = 0; c < 4; c++) col(J, ld, qa + rot + c)[qa + rot + r] = 0.5 * Wm[4 * r + c];
     }
     for (int c = qa; c < qa + m->body_nq[i]; c++) {
-      coordinate_column(m, d, i, c, p);
+      int idx[3];
+      double val[3];
+      int np = coordinate_column(m, d, i, c, idx, val);
       double *cj = col(J, ld, c);
       for (int r = 0; r < nv; r++) {
+        const double *Kr = K + (size_t)r * nv;
         double s = 0;
-        for (int k = 0; k < nv; k++) s += K[(size_t)r * nv + k] * p[k];
+        for (int k = 0; k < np; k++) s += Kr[idx[k]] * val[k];
         cj[nq + r] += s;
       }
       for (int e = 0; e < m->size.ncontact; e++) {
         double slope = d->jac_cinfo[2 * e + 1];
         if (slope == 0) continue;
-        double s = 0;
         const double *g = d->jac_gc + (size_t)e * nv;
-        for (int k = 0; k < nv; k++) s += g[k] * p[k];
+        double s = 0;
+        for (int k = 0; k < np; k++) s += g[idx[k]] * val[k];
         cj[nq + nv + m->contact_zadr[e]] += NM_CONTACT_RELAX * slope * s;
       }
     }
@@ -332,7 +345,7 @@ nm_status nm_jacobian(const nm_model *m, nm_data *d, double t, const double *y, 
     if (inband == 0) continue;
     double *g = d->jac_tmp; /* M^-1 (-g_c) */
     for (int k = 0; k < nv; k++) g[k] = -d->jac_gc[(size_t)e * nv + k];
-    cholesky_solve(L, nv, g, 1);
+    cholesky_solve_rows(L, nv, g, 1);
     for (int r = 0; r < nv; r++) cj[nq + r] = g[r];
   }
   return NM_OK;

@@ -11,6 +11,7 @@
 #define _GNU_SOURCE /* RTLD_DEFAULT */
 #endif
 #include <stdlib.h>
+#include <string.h>
 #if defined(__unix__) || defined(__APPLE__)
 #include <dlfcn.h>
 #endif
@@ -20,6 +21,7 @@
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
+#include "nm_core.h"
 #include "nm_linsol.h"
 
 #ifdef NM_HAVE_LAPACK
@@ -111,6 +113,281 @@ static SUNLinearSolver lapack_dense(N_Vector y, SUNMatrix A, SUNContext ctx) {
 
 SUNLinearSolver nm_dense_solver(N_Vector y, SUNMatrix A, SUNContext ctx) { return lapack_dense(y, A, ctx); }
 
+/* ----------------------------------------------------- Newton matrix
+ *
+ * A matrix A = a J + b I kept as its dense J (column-major, n x n) and two
+ * numbers: CVODE's setup copies its saved Jacobian and scales it by
+ * -gamma before adding I, and for the element-tangent Jacobian these
+ * become two scalar updates and one memcpy instead of three passes over
+ * 151 x 151 values (SUNDIALS' dense matrix spent 18 % of a run in them).
+ */
+typedef struct {
+  int n;
+  double a, b;
+  double *J;
+} newton_content;
+
+#define NEWTON(A) ((newton_content *)(A)->content)
+
+static SUNMatrix_ID newton_id(SUNMatrix A) {
+  (void)A;
+  return SUNMATRIX_CUSTOM;
+}
+
+static void newton_destroy(SUNMatrix A) {
+  if (!A) return;
+  if (A->content) {
+    free(NEWTON(A)->J);
+    free(A->content);
+    A->content = NULL;
+  }
+  SUNMatFreeEmpty(A);
+}
+
+static int newton_zero(SUNMatrix A) {
+  newton_content *c = NEWTON(A);
+  memset(c->J, 0, sizeof(double) * (size_t)c->n * (size_t)c->n);
+  c->a = 1.0, c->b = 0.0;
+  return 0;
+}
+
+static int newton_copy(SUNMatrix A, SUNMatrix B) {
+  newton_content *a = NEWTON(A), *b = NEWTON(B);
+  if (a->n != b->n) return -1;
+  memcpy(b->J, a->J, sizeof(double) * (size_t)a->n * (size_t)a->n);
+  b->a = a->a, b->b = a->b;
+  return 0;
+}
+
+static int newton_scale_add_identity(sunrealtype c, SUNMatrix A) { /* A = c A + I */
+  newton_content *m = NEWTON(A);
+  m->a *= c;
+  m->b = c * m->b + 1.0;
+  return 0;
+}
+
+static SUNMatrix newton_clone(SUNMatrix A);
+
+SUNMatrix nm_newton_matrix(int n, SUNContext ctx) {
+  SUNMatrix A = SUNMatNewEmpty(ctx);
+  if (!A) return NULL;
+  A->ops->getid = newton_id;
+  A->ops->clone = newton_clone;
+  A->ops->destroy = newton_destroy;
+  A->ops->zero = newton_zero;
+  A->ops->copy = newton_copy;
+  A->ops->scaleaddi = newton_scale_add_identity;
+  newton_content *c = (newton_content *)calloc(1, sizeof(newton_content));
+  if (c) c->J = (double *)calloc((size_t)(n > 0 ? n : 1) * (size_t)(n > 0 ? n : 1), sizeof(double));
+  if (!c || !c->J) {
+    free(c);
+    SUNMatFreeEmpty(A);
+    return NULL;
+  }
+  c->n = n, c->a = 1.0, c->b = 0.0;
+  A->content = c;
+  return A;
+}
+
+static SUNMatrix newton_clone(SUNMatrix A) { return nm_newton_matrix(NEWTON(A)->n, A->sunctx); }
+
+double *nm_newton_matrix_jacobian(SUNMatrix A) { return NEWTON(A)->J; }
+
+/* ------------------------------------------------------ block solver
+ *
+ * The Newton matrix A = I - gamma J of the state [q, v, z] has a known
+ * pattern: q rows (q' = f(q, v) per joint) touch only their own joint's q
+ * and v, and a contact state's rate depends on no other element state, so
+ * A_qz = 0, A_qq is block diagonal (one block per joint, at most 7 x 7)
+ * and A_zz is diagonal. Eliminating q and z leaves an nv x nv system
+ *   S = (A_vv - B A_zv) - (A_vq - B A_zq) A_qq^-1 A_qv,  B = A_vz A_zz^-1,
+ * 48 x 48 for the neck instead of 151 x 151: the setup costs a few small
+ * matrix products and a 48 x 48 LU instead of a 151 x 151 LU. The
+ * elimination is exact (no approximation beyond the matrix CVODE passes).
+ */
+
+extern void dgemm_(const char *ta, const char *tb, const int *m, const int *n, const int *k, const double *alpha,
+                   const double *a, const int *lda, const double *b, const int *ldb, const double *beta, double *c,
+                   const int *ldc);
+extern void dgemv_(const char *t, const int *m, const int *n, const double *alpha, const double *a, const int *lda,
+                   const double *x, const int *incx, const double *beta, double *y, const int *incy);
+
+typedef struct {
+  int n, nq, nv, nz;
+  int nblock;         /* joints with coordinates */
+  int *badr, *bn;     /* their first coordinate and count */
+  int *bpiv;          /* nq: pivots of the blocks' LU */
+  double *blu;        /* sum of bn^2: the blocks' LU, column-major each */
+  double *X;          /* nq x nv: A_qq^-1 A_qv */
+  double *B;          /* nv x nz: A_vz A_zz^-1 */
+  double *Cq;         /* nv x nq: A_vq - B A_zq */
+  double *S;          /* nv x nv: the reduced matrix, then its LU */
+  int *spiv;          /* nv */
+  double *dz;         /* nz: diagonal of A_zz */
+  double *tq;         /* nq: work */
+  const double *A;    /* the matrix of the last setup (CVODE keeps it unchanged until the next): */
+  double a, b;        /* its entries are a A_ij + b (i == j) */
+  int last_flag;
+  void *buffer;
+} block_content;
+
+#define BLOCK(S) ((block_content *)(S)->content)
+
+static int block_setup(SUNLinearSolver LS, SUNMatrix M) {
+  block_content *c = BLOCK(LS);
+  int custom = SUNMatGetID(M) == SUNMATRIX_CUSTOM;
+  const double *A = custom ? NEWTON(M)->J : SUNDenseMatrix_Data(M);
+  double a = custom ? NEWTON(M)->a : 1.0, b = custom ? NEWTON(M)->b : 0.0, na = -a;
+  int n = c->n, nq = c->nq, nv = c->nv, nz = c->nz, info = 0, v0 = nq, z0 = nq + nv;
+  int ldq = nq > 0 ? nq : 1, ldv = nv > 0 ? nv : 1;
+  double one = 1.0;
+  c->A = A, c->a = a, c->b = b;
+  /* A_qq blocks: LU; X = A_qq^-1 A_qv */
+  for (int j = 0; j < nv; j++)
+    for (int i = 0; i < nq; i++) c->X[(size_t)j * nq + i] = a * A[(size_t)(v0 + j) * n + i];
+  double *lu = c->blu;
+  for (int k = 0; k < c->nblock; k++) {
+    int a0 = c->badr[k], m = c->bn[k];
+    for (int j = 0; j < m; j++)
+      for (int i = 0; i < m; i++) lu[j * m + i] = a * A[(size_t)(a0 + j) * n + a0 + i] + (i == j ? b : 0.0);
+    dgetrf_(&m, &m, lu, &m, c->bpiv + a0, &info);
+    if (info) break;
+    if (nv > 0) dgetrs_("N", &m, &nv, lu, &m, c->bpiv + a0, c->X + a0, &ldq, &info);
+    if (info) break;
+    lu += m * m;
+  }
+  if (info) {
+    c->last_flag = info;
+    return info > 0 ? SUNLS_LUFACT_FAIL : SUNLS_PACKAGE_FAIL_UNREC;
+  }
+  /* B = A_vz A_zz^-1 */
+  for (int e = 0; e < nz; e++) {
+    double dz = a * A[(size_t)(z0 + e) * n + z0 + e] + b;
+    if (dz == 0) {
+      c->last_flag = z0 + e + 1;
+      return SUNLS_LUFACT_FAIL;
+    }
+    c->dz[e] = dz;
+    for (int i = 0; i < nv; i++) c->B[(size_t)e * nv + i] = a * A[(size_t)(z0 + e) * n + v0 + i] / dz;
+  }
+  /* Cq = A_vq - B A_zq; S = A_vv - B A_zv - Cq X (A_zq = a J_zq, A_zv = a J_zv) */
+  for (int j = 0; j < nq; j++)
+    for (int i = 0; i < nv; i++) c->Cq[(size_t)j * nv + i] = a * A[(size_t)j * n + v0 + i];
+  for (int j = 0; j < nv; j++)
+    for (int i = 0; i < nv; i++) c->S[(size_t)j * nv + i] = a * A[(size_t)(v0 + j) * n + v0 + i] + (i == j ? b : 0.0);
+  if (nz > 0 && nv > 0) {
+    if (nq > 0) dgemm_("N", "N", &nv, &nq, &nz, &na, c->B, &ldv, A + z0, &n, &one, c->Cq, &ldv);
+    dgemm_("N", "N", &nv, &nv, &nz, &na, c->B, &ldv, A + (size_t)v0 * n + z0, &n, &one, c->S, &ldv);
+  }
+  double minus = -1.0;
+  if (nq > 0 && nv > 0) dgemm_("N", "N", &nv, &nv, &nq, &minus, c->Cq, &ldv, c->X, &ldq, &one, c->S, &ldv);
+  if (nv > 0) dgetrf_(&nv, &nv, c->S, &ldv, c->spiv, &info);
+  c->last_flag = info;
+  return info > 0 ? SUNLS_LUFACT_FAIL : info < 0 ? SUNLS_PACKAGE_FAIL_UNREC : 0;
+}
+
+static int block_solve(SUNLinearSolver LS, SUNMatrix M, N_Vector x, N_Vector bvec, sunrealtype tol) {
+  (void)M, (void)tol;
+  block_content *c = BLOCK(LS);
+  const double *A = c->A, *b = N_VGetArrayPointer(bvec);
+  double *xd = N_VGetArrayPointer(x), one = 1.0, minus = -1.0;
+  int n = c->n, nq = c->nq, nv = c->nv, nz = c->nz, info = 0, inc = 1, v0 = nq, z0 = nq + nv;
+  int ldq = nq > 0 ? nq : 1, ldv = nv > 0 ? nv : 1, nrhs = 1;
+  if (xd != b) memcpy(xd, b, sizeof(double) * (size_t)n);
+  double *xq = xd, *xv = xd + v0, *xz = xd + z0;
+  /* t_q = A_qq^-1 b_q, block by block (kept in xq) */
+  const double *lu = c->blu;
+  for (int k = 0; k < c->nblock && info == 0; k++) {
+    int a0 = c->badr[k], m = c->bn[k];
+    dgetrs_("N", &m, &nrhs, lu, &m, c->bpiv + a0, xq + a0, &m, &info);
+    lu += m * m;
+  }
+  /* x_v = S^-1 (b_v - B b_z - Cq t_q) */
+  if (nv > 0) {
+    if (nz > 0) dgemv_("N", &nv, &nz, &minus, c->B, &ldv, xz, &inc, &one, xv, &inc);
+    if (nq > 0) dgemv_("N", &nv, &nq, &minus, c->Cq, &ldv, xq, &inc, &one, xv, &inc);
+    if (info == 0) dgetrs_("N", &nv, &nrhs, c->S, &ldv, c->spiv, xv, &ldv, &info);
+    /* x_q = t_q - X x_v */
+    if (nq > 0) dgemv_("N", &nq, &nv, &minus, c->X, &ldq, xv, &inc, &one, xq, &inc);
+  }
+  /* x_z = (b_z - A_zq x_q - A_zv x_v) / diag(A_zz) */
+  if (nz > 0) {
+    double na = -c->a;
+    if (nq > 0) dgemv_("N", &nz, &nq, &na, A + z0, &n, xq, &inc, &one, xz, &inc);
+    if (nv > 0) dgemv_("N", &nz, &nv, &na, A + (size_t)v0 * n + z0, &n, xv, &inc, &one, xz, &inc);
+    for (int e = 0; e < nz; e++) xz[e] /= c->dz[e];
+  }
+  c->last_flag = info;
+  return info ? SUNLS_PACKAGE_FAIL_UNREC : 0;
+}
+
+static sunindextype block_last_flag(SUNLinearSolver S) { return BLOCK(S)->last_flag; }
+
+static int block_free(SUNLinearSolver S) {
+  if (!S) return 0;
+  if (S->content) {
+    free(BLOCK(S)->buffer);
+    free(S->content);
+    S->content = NULL;
+  }
+  SUNLinSolFreeEmpty(S);
+  return 0;
+}
+
+SUNLinearSolver nm_block_solver(N_Vector y, SUNMatrix A, SUNContext ctx, const nm_model *m) {
+  (void)y;
+  int custom = SUNMatGetID(A) == SUNMATRIX_CUSTOM;
+  if (!custom && (m->nz != m->size.ncontact || (int)SUNDenseMatrix_Rows(A) != m->nstate))
+    return lapack_dense(y, A, ctx); /* only contact states: see above */
+  if (custom && (m->nz != m->size.ncontact || NEWTON(A)->n != m->nstate)) return NULL;
+  SUNLinearSolver S = SUNLinSolNewEmpty(ctx);
+  if (!S) return NULL;
+  S->ops->gettype = lapack_type;
+  S->ops->getid = lapack_id;
+  S->ops->initialize = lapack_initialize;
+  S->ops->setup = block_setup;
+  S->ops->solve = block_solve;
+  S->ops->lastflag = block_last_flag;
+  S->ops->free = block_free;
+  block_content *c = (block_content *)calloc(1, sizeof(block_content));
+  if (!c) {
+    SUNLinSolFreeEmpty(S);
+    return NULL;
+  }
+  S->content = c;
+  int nq = m->nq, nv = m->nv, nz = m->nz, nblock = 0;
+  size_t nlu = 0;
+  for (int i = 0; i < m->size.nbody; i++)
+    if (m->body_nq[i] > 0) nblock++, nlu += (size_t)m->body_nq[i] * m->body_nq[i];
+  size_t nd = nlu + (size_t)nq * nv + (size_t)nv * nz + (size_t)nv * nq + (size_t)nv * nv + nz + nq;
+  size_t ni = 2 * (size_t)nblock + nq + nv;
+  c->buffer = malloc(sizeof(double) * (nd + 1) + sizeof(int) * (ni + 1));
+  if (!c->buffer) {
+    block_free(S);
+    return NULL;
+  }
+  double *p = (double *)c->buffer;
+  c->blu = p, p += nlu;
+  c->X = p, p += (size_t)nq * nv;
+  c->B = p, p += (size_t)nv * nz;
+  c->Cq = p, p += (size_t)nv * nq;
+  c->S = p, p += (size_t)nv * nv;
+  c->dz = p, p += nz;
+  c->tq = p, p += nq;
+  int *ip = (int *)((double *)c->buffer + nd + 1);
+  c->badr = ip, ip += nblock;
+  c->bn = ip, ip += nblock;
+  c->bpiv = ip, ip += nq;
+  c->spiv = ip;
+  c->n = m->nstate, c->nq = nq, c->nv = nv, c->nz = nz, c->nblock = 0;
+  for (int i = 0; i < m->size.nbody; i++)
+    if (m->body_nq[i] > 0) {
+      c->badr[c->nblock] = m->body_qadr[i];
+      c->bn[c->nblock++] = m->body_nq[i];
+    }
+  return S;
+}
+
 /* OpenBLAS behind LAPACK would otherwise start worker threads that spin on
  * matrices of this size (a 151 x 151 factorization is faster on one core,
  * and simulations run in parallel one per thread instead). */
@@ -125,6 +402,18 @@ const char *nm_dense_solver_name(void) { return "lapack"; }
 #else
 
 SUNLinearSolver nm_dense_solver(N_Vector y, SUNMatrix A, SUNContext ctx) { return SUNLinSol_Dense(y, A, ctx); }
+SUNLinearSolver nm_block_solver(N_Vector y, SUNMatrix A, SUNContext ctx, const nm_model *m) {
+  (void)m;
+  return SUNLinSol_Dense(y, A, ctx);
+}
+SUNMatrix nm_newton_matrix(int n, SUNContext ctx) {
+  (void)n, (void)ctx;
+  return NULL;
+}
+double *nm_newton_matrix_jacobian(SUNMatrix A) {
+  (void)A;
+  return NULL;
+}
 const char *nm_dense_solver_name(void) { return "sundials"; }
 void nm_dense_solver_init(void) {}
 

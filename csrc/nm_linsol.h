@@ -6,8 +6,19 @@
 #include <sundials/sundials_matrix.h>
 #include <sundials/sundials_nvector.h>
 
+#include "nm_core.h"
+
 /* LAPACK's dgetrf/dgetrs if the build defined NM_HAVE_LAPACK, else SUNDIALS' dense LU */
 SUNLinearSolver nm_dense_solver(N_Vector y, SUNMatrix A, SUNContext ctx);
+/* The same systems by eliminating the coordinates and the contact states
+ * first (nm_linsol.c): a dense solve of the velocities only; SUNDIALS' dense
+ * LU without LAPACK, the dense LAPACK solver for models with other element
+ * states. */
+SUNLinearSolver nm_block_solver(N_Vector y, SUNMatrix A, SUNContext ctx, const nm_model *m);
+/* An n x n Newton matrix a J + b I for the block solver, filled through its
+ * J (dense, column-major); NULL if out of memory or without LAPACK. */
+SUNMatrix nm_newton_matrix(int n, SUNContext ctx);
+double *nm_newton_matrix_jacobian(SUNMatrix A);
 /* once per process: keep a threaded BLAS on one thread for these small systems */
 void nm_dense_solver_init(void);
 /* "lapack" or "sundials" */

@@ -378,15 +378,20 @@ static void Simulation_dealloc(SimulationObject *self) {
 
 static int Simulation_init(SimulationObject *self, PyObject *args, PyObject *kwds) {
   static char *kwlist[] = {"model", "method", "rtol", "atol", "max_step", "first_step", "step", "max_num_steps",
-                           "jacobian", NULL};
+                           "jacobian", "linear_solver", NULL};
   PyObject *model;
   nm_options opt;
   nm_options_default(&opt);
-  int method = (int)opt.method, jacobian = (int)opt.jacobian;
-  if (!PyArg_ParseTupleAndKeywords(args, kwds, "O!|idddddli", kwlist, &ModelType, &model, &method, &opt.rtol,
+  int method = (int)opt.method, jacobian = (int)opt.jacobian, linear_solver = (int)opt.linear_solver;
+  if (!PyArg_ParseTupleAndKeywords(args, kwds, "O!|idddddlii", kwlist, &ModelType, &model, &method, &opt.rtol,
                                    &opt.atol, &opt.max_step, &opt.first_step, &opt.step, &opt.max_num_steps,
-                                   &jacobian))
+                                   &jacobian, &linear_solver))
     return -1;
+  if (linear_solver != NM_LS_BLOCK && linear_solver != NM_LS_DENSE) {
+    PyErr_Format(PyExc_ValueError, "unknown linear solver code %d", linear_solver);
+    return -1;
+  }
+  opt.linear_solver = (nm_linear_solver)linear_solver;
   if (jacobian != NM_JAC_DQ && jacobian != NM_JAC_TANGENT) {
     PyErr_Format(PyExc_ValueError, "unknown Jacobian code %d", jacobian);
     return -1;

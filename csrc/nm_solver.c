@@ -39,6 +39,7 @@ const char *nm_sundials_version(void) { return SUNDIALS_VERSION; }
 void nm_options_default(nm_options *opt) {
   opt->method = NM_INT_CVODE_BDF;
   opt->jacobian = NM_JAC_DQ;
+  opt->linear_solver = NM_LS_BLOCK;
   opt->rtol = 1e-6;
   opt->atol = 1e-8;
   opt->max_step = 0;
@@ -74,8 +75,8 @@ static int jac_cb(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *use
   (void)fy, (void)t1, (void)t2, (void)t3;
   solver_ctx *c = (solver_ctx *)user;
   nm_error e;
-  nm_status st = nm_jacobian(c->m, c->d, t, N_VGetArrayPointer(y), SUNDenseMatrix_Data(J),
-                             (int)SUNDenseMatrix_LData(J) / (int)SUNDenseMatrix_Columns(J), &e);
+  double *data = SUNMatGetID(J) == SUNMATRIX_CUSTOM ? nm_newton_matrix_jacobian(J) : SUNDenseMatrix_Data(J);
+  nm_status st = nm_jacobian(c->m, c->d, t, N_VGetArrayPointer(y), data, c->m->nstate, &e);
   if (st == NM_OK) return 0;
   c->rhs_err = e;
   return st == NM_ERR_SOLVER ? 1 : -1;
@@ -177,8 +178,12 @@ static nm_status run_cvode(const nm_model *m, nm_data *d, const nm_options *opt,
   if (!ctx) return nm_fail(err, NM_ERR_MEMORY, "CVODE: could not create a SUNDIALS context");
   N_Vector y = N_VNew_Serial(n, ctx);
   N_Vector atol = y ? make_atol(m, opt, y) : NULL;
-  SUNMatrix A = SUNDenseMatrix(n, n, ctx);
-  SUNLinearSolver LS = y && A ? nm_dense_solver(y, A, ctx) : NULL;
+  /* the block solver with the tangent Jacobian keeps a J + b I (no dense passes per setup) */
+  SUNMatrix A = opt->jacobian == NM_JAC_TANGENT && opt->linear_solver == NM_LS_BLOCK ? nm_newton_matrix(n, ctx) : NULL;
+  if (!A) A = SUNDenseMatrix(n, n, ctx);
+  SUNLinearSolver LS = !y || !A                           ? NULL
+                       : opt->linear_solver == NM_LS_DENSE ? nm_dense_solver(y, A, ctx)
+                                                           : nm_block_solver(y, A, ctx, m);
   void *mem = CVodeCreate(opt->method == NM_INT_CVODE_ADAMS ? CV_ADAMS : CV_BDF, ctx);
   if (!y || !atol || !A || !LS || !mem) {
     st = nm_fail(err, NM_ERR_MEMORY, "CVODE: out of memory");

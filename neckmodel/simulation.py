@@ -18,6 +18,7 @@ SimulationError = _core.SimulationError
 
 INTEGRATORS = {"cvode_bdf": 0, "cvode_adams": 1, "arkode_erk": 2, "rk4": 3}
 JACOBIANS = {"dq": 0, "tangent": 1}
+LINEAR_SOLVERS = {"block": 0, "dense": 1}
 MOTION_CHANNELS = ("x", "y", "z", "rx", "ry", "rz")
 
 
@@ -249,6 +250,11 @@ class Simulation:
         the element laws, without geometric and inertial terms; see
         docs/design.md). Changes the work, not the answer beyond the
         tolerance.
+    linear_solver : {"block", "dense"}
+        Newton systems of the CVODE integrators: eliminate the coordinates
+        and contact states first and factor the velocities' system only
+        (``"block"``, exact, 48 x 48 for the neck) or factor the whole
+        system (``"dense"``, 151 x 151).
     motion : Motion, optional
         Prescribed root motion (default: at rest in its reference pose).
     gravity : array_like
@@ -260,17 +266,19 @@ class Simulation:
     """
 
     def __init__(self, model, integrator="cvode_bdf", rtol=1e-6, atol=1e-8, max_step=0.0, first_step=0.0,
-                 step=1e-5, max_num_steps=1_000_000, jacobian="dq", motion=None, gravity=(0.0, 0.0, 0.0),
-                 field_histories=None):
+                 step=1e-5, max_num_steps=1_000_000, jacobian="dq", linear_solver="block", motion=None,
+                 gravity=(0.0, 0.0, 0.0), field_histories=None):
         if integrator not in INTEGRATORS:
             raise ValueError(f"unknown integrator '{integrator}' (one of {', '.join(INTEGRATORS)})")
         if jacobian not in JACOBIANS:
             raise ValueError(f"unknown jacobian '{jacobian}' (one of {', '.join(JACOBIANS)})")
+        if linear_solver not in LINEAR_SOLVERS:
+            raise ValueError(f"unknown linear_solver '{linear_solver}' (one of {', '.join(LINEAR_SOLVERS)})")
         self.model = model
         self.integrator = integrator
         self._core = _core.Simulation(model._core, INTEGRATORS[integrator], float(rtol), float(atol),
                                       float(max_step), float(first_step), float(step), int(max_num_steps),
-                                      JACOBIANS[jacobian])
+                                      JACOBIANS[jacobian], LINEAR_SOLVERS[linear_solver])
         if motion is not None:
             self.set_motion(motion)
         self.set_field(gravity, field_histories)

@@ -171,3 +171,22 @@ def test_answer_does_not_depend_on_the_newton_jacobian(activation):
 def test_bad_jacobian_name():
     with pytest.raises(ValueError, match="unknown jacobian 'exact'"):
         nm.Simulation(nm.load_model("vanderhorst2002_ligamentous"), jacobian="exact")
+
+
+@pytest.mark.parametrize("jacobian", ["dq", "tangent"])
+def test_block_elimination_solves_the_same_newton_systems(jacobian):
+    """The block linear solver (coordinates and contact states eliminated,
+    exact) and one dense LU of the whole Newton matrix give the same
+    integration to within the tolerance: the ligamentous neck (47 contact
+    states) through the first 150 ms of the frontal impact."""
+    model = nm.load_model("vanderhorst2002_ligamentous")
+    runs = {ls: nm.scenarios.nbdl_frontal(model, t_end=0.15, rtol=1e-6, atol=1e-6, jacobian=jacobian,
+                                          linear_solver=ls) for ls in ("block", "dense")}
+    ra, rb = (np.degrees(responses.relative_rotation(runs[ls], "T1", "C0")[:, 1]) for ls in ("block", "dense"))
+    assert ra.max() > 20.0  # the head has rotated well into the impact
+    assert np.abs(ra - rb).max() < 1e-3  # degrees
+
+
+def test_bad_linear_solver_name():
+    with pytest.raises(ValueError, match="unknown linear_solver 'sparse'"):
+        nm.Simulation(nm.load_model("vanderhorst2002_ligamentous"), linear_solver="sparse")
