@@ -335,6 +335,8 @@ typedef struct {
   double dom_load;
   int nonfinite_family, nonfinite_index; /* first element with a non-finite load */
 
+  double act_memo[7];          /* last activation computed: u0, u1, t_on, T_e, T_a, t -> A (muscles
+                                  sharing a neural input share it; two exp() per muscle otherwise) */
   long nrhs;                   /* right-hand-side evaluations */
   void *buffer;
   void *motion_buf, *field_buf, *loads_buf; /* input arrays, set before stepping */

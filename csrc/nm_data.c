@@ -92,6 +92,7 @@ void nm_data_reset(const nm_model *m, nm_data *d) {
     d->excitation[3 * e + 1] = p[NM_MUS_U1];
     d->excitation[3 * e + 2] = p[NM_MUS_TON];
   }
+  for (int k = 0; k < 7; k++) d->act_memo[k] = NAN; /* matches no neural input */
   d->nrhs = 0;
 }
 

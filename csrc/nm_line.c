@@ -6,6 +6,7 @@
  * element takes exactly the power T dL/dt from the bodies.
  */
 #include <math.h>
+#include <string.h>
 
 #include "nm_core.h"
 #include "nm_internal.h"
@@ -34,6 +35,18 @@ double nm_muscle_activation(const nm_model *m, const nm_data *d, int e, double t
   return u1 + (u0 - u1) * lag;
 }
 
+/* nm_muscle_activation at d->t, reusing the last result when the neural
+ * input and time constants are those of the previous muscle asked for */
+static double muscle_activation_memo(const nm_model *m, nm_data *d, int e) {
+  const double *p = m->line_muscle + NM_MUSCLE_NPARAM * e, *u = d->excitation + 3 * e;
+  double key[6] = {u[0], u[1], u[2], p[NM_MUS_TE], u[1] > u[0] ? p[NM_MUS_TAC] : p[NM_MUS_TDA], d->t};
+  double *memo = d->act_memo;
+  if (memcmp(key, memo, sizeof key) == 0) return memo[6];
+  memcpy(memo, key, sizeof key);
+  memo[6] = nm_muscle_activation(m, d, e, d->t);
+  return memo[6];
+}
+
 /* Hill-type muscle (thesis eqs. 2.6-2.16): passive F_PE = sigma(eps) PCSA
  * with sigma = k eps / (1 - eps / a) for eps = (l - l_free) / l_free > 0,
  * continued linearly past eps = 0.95 a (the formula's pole); active
@@ -54,7 +67,7 @@ static double muscle_tension(const nm_model *m, nm_data *d, int e, double len, d
     }
   }
   double F_pe = sigma * p[NM_MUS_PCSA];
-  double A = nm_muscle_activation(m, d, e, d->t);
+  double A = muscle_activation_memo(m, d, e);
   /* active: force-length Gaussian and force-velocity (v > 0 lengthening) */
   double lr = len / l_ref, vr = rate / (p[NM_MUS_VMAX] * l_ref), x = (lr - 1.0) / p[NM_MUS_SK];
   double fL = exp(-x * x), fH;

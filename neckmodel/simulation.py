@@ -243,13 +243,13 @@ class Simulation:
         Fixed step of RK4, s.
     max_num_steps : int
         Limit on the steps of one run.
-    jacobian : {"dq", "tangent"}
-        Jacobian of the CVODE integrators' Newton iteration: CVODE's
-        difference quotients (one model evaluation per state) or the
-        element tangents (``"tangent"``: about one evaluation; exact in
-        the element laws, without geometric and inertial terms; see
-        docs/design.md). Changes the work, not the answer beyond the
-        tolerance.
+    jacobian : {"tangent", "dq"}
+        Jacobian of the CVODE integrators' Newton iteration: the element
+        tangents (``"tangent"``, the default: about the cost of a few
+        model evaluations; exact in the element laws, without the
+        geometric, gravity and inertial terms; see docs/design.md) or
+        CVODE's difference quotients (``"dq"``: one model evaluation per
+        state). Changes the work, not the answer beyond the tolerance.
     linear_solver : {"block", "dense"}
         Newton systems of the CVODE integrators: eliminate the coordinates
         and contact states first and factor the velocities' system only
@@ -266,7 +266,7 @@ class Simulation:
     """
 
     def __init__(self, model, integrator="cvode_bdf", rtol=1e-6, atol=1e-8, max_step=0.0, first_step=0.0,
-                 step=1e-5, max_num_steps=1_000_000, jacobian="dq", linear_solver="block", motion=None,
+                 step=1e-5, max_num_steps=1_000_000, jacobian="tangent", linear_solver="block", motion=None,
                  gravity=(0.0, 0.0, 0.0), field_histories=None):
         if integrator not in INTEGRATORS:
             raise ValueError(f"unknown integrator '{integrator}' (one of {', '.join(INTEGRATORS)})")
