@@ -105,7 +105,6 @@ void nm_contact_tangents(const nm_model *m, nm_data *d) {
     nm_jdir_begin(m, d); /* u' = -n . (v2(x2) - v1(x2)) */
     nm_jdir_point(m, d, b2, x2, mn);
     nm_jdir_point(m, d, b1, x2, n);
-    nm_jdir_gradient(m, d, d->jac_gc + (size_t)e * m->nv);
     double FL = loading_branch(m, e, u), FU = m->contact_unload[e] * FL, h = d->z[m->contact_zadr[e]];
     double inband = 0, slope = 0;
     if (FL > 0) {
@@ -116,6 +115,6 @@ void nm_contact_tangents(const nm_model *m, nm_data *d) {
     }
     d->jac_cinfo[2 * e] = inband;
     d->jac_cinfo[2 * e + 1] = slope;
-    nm_jdir_end(m, d, slope, 0.0);
+    nm_jdir_end(m, d, slope, 0.0, d->jac_gc + (size_t)e * m->nv);
   }
 }

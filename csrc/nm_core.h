@@ -307,12 +307,14 @@ typedef struct {
   double *ws;                  /* see nm_tree.c */
 
   /* Jacobian workspace (nm_jac.c): world body Jacobians, body-space
-   * stiffness and damping, mass matrix, per-contact gradients */
+   * mass matrix, stiffness and damping, per-contact gradients */
   double *jac_body;            /* 6 nbody x nv: world twist (w; v at origin) per joint velocity */
-  double *jac_wk, *jac_wc;     /* 6 nbody x 6 nbody: sum of k w w^T and c w w^T over element directions */
   double *jac_mass;            /* nv x nv: mass matrix, then its Cholesky factor */
   double *jac_k, *jac_c;       /* nv x nv: generalized stiffness and damping, then M^-1 times them */
-  double *jac_tmp;             /* 6 nbody x nv */
+  double *jac_tmp;             /* 6 x nv */
+  double *jac_g;               /* nv: one direction's gradient */
+  double *jac_zcol;            /* ncontact x nv: M^-1 times contact gradients */
+  int *jac_bend;               /* nbody: end of the nonzero columns of each body's Jacobian */
   double *jac_gc;              /* ncontact x nv: gradient of each contact's penetration */
   double *jac_cinfo;           /* ncontact x 2: force slope in h (0/1), force slope in u (clamped), N/m */
   double *jac_dirw;            /* 6 nbody: one element direction's body-space gradient */

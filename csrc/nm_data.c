@@ -33,18 +33,19 @@ static void data_layout(const nm_model *m, nm_data *d, nm_arena *a) {
   TAKE(excitation, 3 * m->size.nline);
   TAKE(bapplied, 6 * nb);
   TAKE(jac_body, 6 * nb * m->nv);
-  TAKE(jac_wk, 36 * nb * nb);
-  TAKE(jac_wc, 36 * nb * nb);
   TAKE(jac_mass, m->nv * m->nv);
   TAKE(jac_k, m->nv * m->nv);
   TAKE(jac_c, m->nv * m->nv);
-  TAKE(jac_tmp, 6 * nb * m->nv);
+  TAKE(jac_tmp, 6 * m->nv);
+  TAKE(jac_g, m->nv);
+  TAKE(jac_zcol, m->size.ncontact * m->nv);
   TAKE(jac_gc, m->size.ncontact * m->nv);
   TAKE(jac_cinfo, 2 * m->size.ncontact);
   TAKE(jac_dirw, 6 * nb);
 #undef TAKE
   d->jac_dirslot = (int *)nm_arena_take(a, sizeof(int) * (size_t)nb);
   d->jac_dirbody = (int *)nm_arena_take(a, sizeof(int) * (size_t)nb);
+  d->jac_bend = (int *)nm_arena_take(a, sizeof(int) * (size_t)nb);
 }
 
 nm_data *nm_data_alloc(const nm_model *m, nm_error *err) {

@@ -49,15 +49,15 @@ void nm_tree_body_jacobians(const nm_model *m, const nm_data *d, double *J);
 /* Element tangents for nm_jacobian (nm_jac.c): each family describes its
  * load directions; a direction is begun, given its body-space gradient
  * point by point, and ended with its stiffness k = df/ds and damping
- * c = df/ds' (added to d->jac_wk, d->jac_wc). */
+ * c = df/ds' (added to d->jac_k, d->jac_c); g_out, if not NULL, receives
+ * the direction's gradient in the velocities (nv). */
 void nm_kelvin_tangents(const nm_model *m, nm_data *d);
 void nm_line_tangents(const nm_model *m, nm_data *d);
 void nm_contact_tangents(const nm_model *m, nm_data *d);
 void nm_jdir_begin(const nm_model *m, nm_data *d);
 void nm_jdir_point(const nm_model *m, nm_data *d, int b, const double *x, const double *a);
 void nm_jdir_angular(const nm_model *m, nm_data *d, int b, const double *a);
-void nm_jdir_gradient(const nm_model *m, const nm_data *d, double *g);
-void nm_jdir_end(const nm_model *m, nm_data *d, double k, double c);
+void nm_jdir_end(const nm_model *m, nm_data *d, double k, double c, double *g_out);
 
 /* Rate at which a contact's trial force relaxes onto a branch, 1/s (a 0.1
  * ms time constant: fast against impact time scales, slow enough for

@@ -13,8 +13,7 @@
  * that acts on the bodies as -f w_b (virtual power). With the world body
  * Jacobians V_b = J_b v, the generalized force is Q = -f g with
  * g = sum_b J_b^T w_b, and the element's tangent stiffness and damping are
- * -(df/ds) g g^T and -(df/ds') g g^T. They are summed in body space
- * (W = sum k w w^T, 6 nbody square) and mapped once: K = -J^T W J.
+ * -(df/ds) g g^T and -(df/ds') g g^T, summed into K and C.
  *
  * The state derivative's Jacobian is then
  *   d qdot / d(q, v)  exact (quaternion kinematics),
@@ -71,67 +70,48 @@ void nm_jdir_angular(const nm_model *m, nm_data *d, int b, const double *a) {
   nm_addto3(dir_slot(d, b), a);
 }
 
-void nm_jdir_gradient(const nm_model *m, const nm_data *d, double *g) {
+/* The direction's gradient g = sum_b J_b^T w_b in the velocities */
+static void direction_gradient(const nm_model *m, const nm_data *d, double *restrict g) {
   int nv = m->nv;
   for (int j = 0; j < nv; j++) g[j] = 0;
   for (int s = 0; s < d->jac_dirn; s++) {
-    const double *w = d->jac_dirw + 6 * s, *Jb = d->jac_body + (size_t)6 * d->jac_dirbody[s] * nv;
+    int b = d->jac_dirbody[s], jend = d->jac_bend[b]; /* J_b is zero past its joint's last velocity */
+    const double *w = d->jac_dirw + 6 * s, *restrict Jb = d->jac_body + (size_t)6 * b * nv;
     for (int k = 0; k < 6; k++)
       if (w[k] != 0)
-        for (int j = 0; j < nv; j++) g[j] += w[k] * Jb[(size_t)k * nv + j];
+        for (int j = 0; j < jend; j++) g[j] += w[k] * Jb[(size_t)k * nv + j];
   }
 }
 
-void nm_jdir_end(const nm_model *m, nm_data *d, double k, double c) {
-  int n6 = 6 * m->size.nbody;
+/* Row i of K += a g^T and C += b g^T over columns [j0, j1) */
+static void rank_one_row(double *restrict Ki, double *restrict Ci, const double *restrict g, double a, double b, int j0,
+                         int j1) {
+  for (int j = j0; j < j1; j++) Ki[j] += a * g[j];
+  for (int j = j0; j < j1; j++) Ci[j] += b * g[j];
+}
+
+/* End a direction: its gradient g (into g_out if given) and the rank-one
+ * updates K -= k g g^T, C -= c g g^T. An element's loads are internal to
+ * the bodies it touches, so g vanishes on the joints below the lowest of
+ * them and above the highest (round-off there is dropped): the update
+ * covers only the span of joints between, 6 x 6 for a single level. */
+void nm_jdir_end(const nm_model *m, nm_data *d, double k, double c, double *g_out) {
+  int nv = m->nv;
+  double *g = g_out ? g_out : d->jac_g;
+  direction_gradient(m, d, g);
   for (int s = 0; s < d->jac_dirn; s++) d->jac_dirslot[d->jac_dirbody[s]] = -1;
   if (k == 0 && c == 0) return;
-  for (int s1 = 0; s1 < d->jac_dirn; s1++) {
-    const double *w1 = d->jac_dirw + 6 * s1;
-    int r0 = 6 * d->jac_dirbody[s1];
-    for (int s2 = 0; s2 < d->jac_dirn; s2++) {
-      const double *w2 = d->jac_dirw + 6 * s2;
-      int c0 = 6 * d->jac_dirbody[s2];
-      for (int i = 0; i < 6; i++) {
-        double *wk = d->jac_wk + (size_t)(r0 + i) * n6 + c0, *wc = d->jac_wc + (size_t)(r0 + i) * n6 + c0;
-        for (int j = 0; j < 6; j++) {
-          double p = w1[i] * w2[j];
-          wk[j] += k * p;
-          wc[j] += c * p;
-        }
-      }
-    }
-  }
+  double gmax = 0;
+  for (int j = 0; j < nv; j++) gmax = fabs(g[j]) > gmax ? fabs(g[j]) : gmax;
+  double tiny = 1e-12 * gmax;
+  int lo = 0, hi = nv - 1;
+  while (lo <= hi && fabs(g[lo]) <= tiny) lo++;
+  while (hi >= lo && fabs(g[hi]) <= tiny) hi--;
+  for (int i = lo; i <= hi; i++) /* upper triangles; nm_jacobian mirrors them */
+    rank_one_row(d->jac_k + (size_t)i * nv, d->jac_c + (size_t)i * nv, g, -k * g[i], -c * g[i], i, hi + 1);
 }
 
 /* ------------------------------------------------------ linear algebra */
-
-/* out (nv x nv) = -J^T W J, J = 6 nbody x nv, W = 6 nbody square */
-static void body_to_generalized(const nm_model *m, nm_data *d, const double *W, double *out) {
-  int n6 = 6 * m->size.nbody, nv = m->nv;
-  const double *J = d->jac_body;
-  double *T = d->jac_tmp; /* W J */
-  for (int i = 0; i < n6; i++) {
-    double *Ti = T + (size_t)i * nv;
-    for (int j = 0; j < nv; j++) Ti[j] = 0;
-    for (int k = 0; k < n6; k++) {
-      double w = W[(size_t)i * n6 + k];
-      if (w == 0) continue;
-      const double *Jk = J + (size_t)k * nv;
-      for (int j = 0; j < nv; j++) Ti[j] += w * Jk[j];
-    }
-  }
-  for (int i = 0; i < nv * nv; i++) out[i] = 0;
-  for (int k = 0; k < n6; k++) {
-    const double *Jk = J + (size_t)k * nv, *Tk = T + (size_t)k * nv;
-    for (int i = 0; i < nv; i++) {
-      double a = Jk[i];
-      if (a == 0) continue;
-      double *oi = out + (size_t)i * nv;
-      for (int j = 0; j < nv; j++) oi[j] -= a * Tk[j];
-    }
-  }
-}
 
 /* M = sum_b J_b^T I_b J_b with I_b the spatial inertia about the origin in world axes */
 static void mass_matrix(const nm_model *m, nm_data *d) {
@@ -166,47 +146,57 @@ static void mass_matrix(const nm_model *m, nm_data *d) {
   }
 }
 
-/* In-place Cholesky (lower) of an n x n SPD matrix, row-major; -1 if not SPD. */
-static int cholesky(double *A, int n) {
-  for (int j = 0; j < n; j++) {
-    double s = A[(size_t)j * n + j];
-    for (int k = 0; k < j; k++) s -= A[(size_t)j * n + k] * A[(size_t)j * n + k];
+#ifdef NM_HAVE_LAPACK
+extern void dpotrf_(const char *uplo, const int *n, double *a, const int *lda, int *info);
+extern void dpotrs_(const char *uplo, const int *n, const int *nrhs, const double *a, const int *lda, double *b,
+                    const int *ldb, int *info);
+#endif
+
+/* In-place Cholesky factor of the symmetric positive definite n x n M;
+ * -1 if it is not positive definite. */
+static int spd_factor(double *M, int n) {
+#ifdef NM_HAVE_LAPACK
+  int info = 0;
+  dpotrf_("L", &n, M, &n, &info);
+  return info == 0 ? 0 : -1;
+#else
+  for (int j = 0; j < n; j++) { /* column-major lower factor, as LAPACK's */
+    double s = M[(size_t)j * n + j];
+    for (int k = 0; k < j; k++) s -= M[(size_t)k * n + j] * M[(size_t)k * n + j];
     if (!(s > 0)) return -1;
     double l = sqrt(s);
-    A[(size_t)j * n + j] = l;
+    M[(size_t)j * n + j] = l;
     for (int i = j + 1; i < n; i++) {
-      double t = A[(size_t)i * n + j];
-      for (int k = 0; k < j; k++) t -= A[(size_t)i * n + k] * A[(size_t)j * n + k];
-      A[(size_t)i * n + j] = t / l;
+      double t = M[(size_t)j * n + i];
+      for (int k = 0; k < j; k++) t -= M[(size_t)k * n + i] * M[(size_t)k * n + j];
+      M[(size_t)j * n + i] = t / l;
     }
   }
   return 0;
+#endif
 }
 
-/* B <- (L L^T)^-1 B for B with n rows of ncol contiguous values each */
-static void cholesky_solve_rows(const double *L, int n, double *B, int ncol) {
-  for (int i = 0; i < n; i++) {
-    double *bi = B + (size_t)i * ncol;
-    for (int k = 0; k < i; k++) {
-      double l = L[(size_t)i * n + k];
-      if (l == 0) continue;
-      const double *bk = B + (size_t)k * ncol;
-      for (int j = 0; j < ncol; j++) bi[j] -= l * bk[j];
+/* B <- M^-1 B for nrhs contiguous columns of n, with L from spd_factor */
+static void spd_solve(const double *L, int n, double *B, int nrhs) {
+  if (nrhs <= 0) return;
+#ifdef NM_HAVE_LAPACK
+  int info = 0;
+  dpotrs_("L", &n, &nrhs, L, &n, B, &n, &info);
+#else
+  for (int c = 0; c < nrhs; c++) {
+    double *b = B + (size_t)c * n;
+    for (int i = 0; i < n; i++) { /* L y = b */
+      double s = b[i];
+      for (int k = 0; k < i; k++) s -= L[(size_t)k * n + i] * b[k];
+      b[i] = s / L[(size_t)i * n + i];
     }
-    double inv = 1.0 / L[(size_t)i * n + i];
-    for (int j = 0; j < ncol; j++) bi[j] *= inv;
-  }
-  for (int i = n - 1; i >= 0; i--) {
-    double *bi = B + (size_t)i * ncol;
-    for (int k = i + 1; k < n; k++) {
-      double l = L[(size_t)k * n + i];
-      if (l == 0) continue;
-      const double *bk = B + (size_t)k * ncol;
-      for (int j = 0; j < ncol; j++) bi[j] -= l * bk[j];
+    for (int i = n - 1; i >= 0; i--) { /* L^T x = y */
+      double s = b[i];
+      for (int k = i + 1; k < n; k++) s -= L[(size_t)i * n + k] * b[k];
+      b[i] = s / L[(size_t)i * n + i];
     }
-    double inv = 1.0 / L[(size_t)i * n + i];
-    for (int j = 0; j < ncol; j++) bi[j] *= inv;
   }
+#endif
 }
 
 /* ---------------------------------------------------- coordinate maps */
@@ -257,7 +247,7 @@ static double *col(double *J, int ld, int j) { return J + (size_t)j * ld; }
 
 nm_status nm_jacobian(const nm_model *m, nm_data *d, double t, const double *y, double *J, int ld,
                       nm_error *err) {
-  int n = m->nstate, nq = m->nq, nv = m->nv, nb = m->size.nbody, n6 = 6 * nb;
+  int n = m->nstate, nq = m->nq, nv = m->nv, nb = m->size.nbody;
   d->t = t;
   if (y != d->state) memcpy(d->state, y, sizeof(double) * (size_t)n);
   nm_status st = nm_forward(m, d, err);
@@ -265,24 +255,34 @@ nm_status nm_jacobian(const nm_model *m, nm_data *d, double t, const double *y, 
   for (int j = 0; j < n; j++) memset(col(J, ld, j), 0, sizeof(double) * (size_t)n);
   if (nv == 0) return NM_OK;
 
-  /* body Jacobians and the element tangents in body space */
+  /* body Jacobians, then the element tangents summed into the generalized
+   * stiffness K and damping C */
+  double *K = d->jac_k, *C = d->jac_c, *L = d->jac_mass;
   nm_tree_body_jacobians(m, d, d->jac_body);
+  for (int b = 0; b < nb; b++) { /* columns past a body's own joint are zero in J_b */
+    int p = m->body_parent[b];
+    d->jac_bend[b] = m->body_nv[b] > 0 ? m->body_vadr[b] + m->body_nv[b] : p >= 0 ? d->jac_bend[p] : 0;
+  }
   for (int b = 0; b < nb; b++) d->jac_dirslot[b] = -1;
-  memset(d->jac_wk, 0, sizeof(double) * (size_t)n6 * n6);
-  memset(d->jac_wc, 0, sizeof(double) * (size_t)n6 * n6);
+  memset(K, 0, sizeof(double) * (size_t)nv * nv);
+  memset(C, 0, sizeof(double) * (size_t)nv * nv);
   nm_kelvin_tangents(m, d);
   nm_line_tangents(m, d);
   nm_contact_tangents(m, d);
 
-  /* generalized stiffness and damping, times M^-1 */
-  double *K = d->jac_k, *C = d->jac_c, *L = d->jac_mass;
-  body_to_generalized(m, d, d->jac_wk, K);
-  body_to_generalized(m, d, d->jac_wc, C);
+  for (int i = 0; i < nv; i++) /* the lower triangles from the upper ones */
+    for (int j = 0; j < i; j++) {
+      K[(size_t)i * nv + j] = K[(size_t)j * nv + i];
+      C[(size_t)i * nv + j] = C[(size_t)j * nv + i];
+    }
+
+  /* times M^-1: K and C are symmetric, so their rows are their columns and
+   * from here on K[j nv + r] = (M^-1 K)_rj (column-major), C alike */
   mass_matrix(m, d);
-  if (cholesky(L, nv) != 0)
+  if (spd_factor(L, nv) != 0)
     return nm_fail(err, NM_ERR_SOLVER, "Jacobian: the mass matrix is not positive definite at t = %.6g s", t);
-  cholesky_solve_rows(L, nv, K, nv);
-  cholesky_solve_rows(L, nv, C, nv);
+  spd_solve(L, nv, K, nv);
+  spd_solve(L, nv, C, nv);
 
   /* velocity columns: d qdot/dv (kinematics), d vdot/dv, d h'/dv */
   for (int i = 0; i < nb; i++) {
@@ -300,7 +300,7 @@ nm_status nm_jacobian(const nm_model *m, nm_data *d, double t, const double *y, 
   }
   for (int j = 0; j < nv; j++) {
     double *cj = col(J, ld, nq + j);
-    for (int r = 0; r < nv; r++) cj[nq + r] = C[(size_t)r * nv + j];
+    memcpy(cj + nq, C + (size_t)j * nv, sizeof(double) * (size_t)nv);
     for (int e = 0; e < m->size.ncontact; e++)
       cj[nq + nv + m->contact_zadr[e]] = m->contact_slope[e] * d->jac_gc[(size_t)e * nv + j];
   }
@@ -320,11 +320,9 @@ nm_status nm_jacobian(const nm_model *m, nm_data *d, double t, const double *y, 
       double val[3];
       int np = coordinate_column(m, d, i, c, idx, val);
       double *cj = col(J, ld, c);
-      for (int r = 0; r < nv; r++) {
-        const double *Kr = K + (size_t)r * nv;
-        double s = 0;
-        for (int k = 0; k < np; k++) s += Kr[idx[k]] * val[k];
-        cj[nq + r] += s;
+      for (int k = 0; k < np; k++) {
+        const double *Kc = K + (size_t)idx[k] * nv;
+        for (int r = 0; r < nv; r++) cj[nq + r] += Kc[r] * val[k];
       }
       for (int e = 0; e < m->size.ncontact; e++) {
         double slope = d->jac_cinfo[2 * e + 1];
@@ -337,16 +335,21 @@ nm_status nm_jacobian(const nm_model *m, nm_data *d, double t, const double *y, 
     }
   }
 
-  /* contact state columns */
+  /* contact state columns: M^-1 (-g_c) inside the band, solved together */
+  int nband = 0;
   for (int e = 0; e < m->size.ncontact; e++) {
     int z = nq + nv + m->contact_zadr[e];
-    double inband = d->jac_cinfo[2 * e], *cj = col(J, ld, z);
-    cj[z] = -NM_CONTACT_RELAX * (1.0 - inband);
+    double inband = d->jac_cinfo[2 * e];
+    col(J, ld, z)[z] = -NM_CONTACT_RELAX * (1.0 - inband);
     if (inband == 0) continue;
-    double *g = d->jac_tmp; /* M^-1 (-g_c) */
+    double *g = d->jac_zcol + (size_t)nband++ * nv;
     for (int k = 0; k < nv; k++) g[k] = -d->jac_gc[(size_t)e * nv + k];
-    cholesky_solve_rows(L, nv, g, 1);
-    for (int r = 0; r < nv; r++) cj[nq + r] = g[r];
   }
+  spd_solve(L, nv, d->jac_zcol, nband);
+  nband = 0;
+  for (int e = 0; e < m->size.ncontact; e++)
+    if (d->jac_cinfo[2 * e] != 0)
+      memcpy(col(J, ld, nq + nv + m->contact_zadr[e]) + nq, d->jac_zcol + (size_t)nband++ * nv,
+             sizeof(double) * (size_t)nv);
   return NM_OK;
 }

@@ -141,7 +141,7 @@ void nm_kelvin_tangents(const nm_model *m, nm_data *d) {
         nm_jdir_angular(m, d, b2, a);
         nm_jdir_angular(m, d, b1, na);
       }
-      nm_jdir_end(m, d, stiff, m->kelvin_damping[6 * e + k]);
+      nm_jdir_end(m, d, stiff, m->kelvin_damping[6 * e + k], NULL);
     }
   }
 }

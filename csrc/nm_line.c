@@ -183,6 +183,6 @@ void nm_line_tangents(const nm_model *m, nm_data *d) {
       if (p + 1 < n) nm_subfrom3(a, dir + 3 * p);
       nm_jdir_point(m, d, m->linept_body[adr + p], xp + 3 * p, a);
     }
-    nm_jdir_end(m, d, k, c);
+    nm_jdir_end(m, d, k, c, NULL);
   }
 }

@@ -782,7 +782,8 @@ static PyObject *Simulation_derivative(SimulationObject *self, PyObject *args, P
  * over n evaluations in C (for benchmarks; the GIL is released). */
 static PyObject *Simulation_time_rhs(SimulationObject *self, PyObject *args) {
   long n;
-  if (!PyArg_ParseTuple(args, "l", &n)) return NULL;
+  int jacobian = 0;
+  if (!PyArg_ParseTuple(args, "l|p", &n, &jacobian)) return NULL;
   if (!sim_ready(self)) return NULL;
   if (n < 1) {
     PyErr_SetString(PyExc_ValueError, "time_rhs: n must be at least 1");
@@ -790,7 +791,8 @@ static PyObject *Simulation_time_rhs(SimulationObject *self, PyObject *args) {
   }
   const nm_model *m = self->model->m;
   nm_data *d = self->d;
-  double *buf = (double *)PyMem_Malloc(sizeof(double) * 2 * (size_t)m->nstate);
+  size_t nbuf = (size_t)m->nstate + (jacobian ? (size_t)m->nstate * (size_t)m->nstate : (size_t)m->nstate);
+  double *buf = (double *)PyMem_Malloc(sizeof(double) * (nbuf ? nbuf : 1));
   if (!buf) return PyErr_NoMemory();
   memcpy(buf, d->state, sizeof(double) * (size_t)m->nstate);
   nm_error err = {NM_OK, ""};
@@ -799,7 +801,9 @@ static PyObject *Simulation_time_rhs(SimulationObject *self, PyObject *args) {
   self->busy = 1;
   Py_BEGIN_ALLOW_THREADS struct timespec a, b;
   clock_gettime(CLOCK_MONOTONIC, &a);
-  for (long k = 0; k < n && st == NM_OK; k++) st = nm_rhs(m, d, t, buf, buf + m->nstate, &err);
+  for (long k = 0; k < n && st == NM_OK; k++)
+    st = jacobian ? nm_jacobian(m, d, t, buf, buf + m->nstate, m->nstate, &err)
+                  : nm_rhs(m, d, t, buf, buf + m->nstate, &err);
   clock_gettime(CLOCK_MONOTONIC, &b);
   elapsed = (double)(b.tv_sec - a.tv_sec) + 1e-9 * (double)(b.tv_nsec - a.tv_nsec);
   Py_END_ALLOW_THREADS self->busy = 0;
@@ -811,7 +815,7 @@ static PyObject *Simulation_time_rhs(SimulationObject *self, PyObject *args) {
 }
 
 static PyMethodDef Simulation_methods[] = {
-    {"time_rhs", (PyCFunction)Simulation_time_rhs, METH_VARARGS, "time_rhs(n) -> seconds per evaluation"},
+    {"time_rhs", (PyCFunction)Simulation_time_rhs, METH_VARARGS, "time_rhs(n, jacobian=False) -> seconds per evaluation (of the tangent Jacobian if jacobian)"},
     {"set_motion", (PyCFunction)(void (*)(void))Simulation_set_motion, METH_VARARGS | METH_KEYWORDS,
      "set_motion(kinds[6], t, samples[6, n], init=None): prescribed motion of the root body."},
     {"set_field", (PyCFunction)(void (*)(void))Simulation_set_field, METH_VARARGS | METH_KEYWORDS,
