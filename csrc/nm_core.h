@@ -428,6 +428,11 @@ nm_status nm_integrate(const nm_model *m, nm_data *d, const nm_options *opt,
                        nm_record *r, double t_end, nm_error *err);
 void nm_options_default(nm_options *opt);
 
+/* (I - gamma J) x = b with the tangent Jacobian J at (t, y), solved by
+ * linear solver ls as the CVODE integrators do (for tests) */
+nm_status nm_newton_solve(const nm_model *m, nm_data *d, double t, const double *y, double gamma,
+                          nm_linear_solver ls, const double *b, double *x, nm_error *err);
+
 /* version of the SUNDIALS headers the core was compiled with */
 const char *nm_sundials_version(void);
 

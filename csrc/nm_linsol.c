@@ -216,9 +216,10 @@ typedef struct {
   int n, nq, nv, nz;
   int nblock;         /* joints with coordinates */
   int *badr, *bn;     /* their first coordinate and count */
+  int *bvadr, *bnv;   /* their first velocity and count */
   int *bpiv;          /* nq: pivots of the blocks' LU */
   double *blu;        /* sum of bn^2: the blocks' LU, column-major each */
-  double *X;          /* nq x nv: A_qq^-1 A_qv */
+  double *X;          /* nq x nv: A_qq^-1 A_qv (nonzero only in each joint's own block) */
   double *B;          /* nv x nz: A_vz A_zz^-1 */
   double *Cq;         /* nv x nq: A_vq - B A_zq */
   double *S;          /* nv x nv: the reduced matrix, then its LU */
@@ -233,32 +234,33 @@ typedef struct {
 
 #define BLOCK(S) ((block_content *)(S)->content)
 
+/* The matrix A's structure used below: A_qv is block diagonal like A_qq
+ * (a joint's coordinate rates depend on its own velocities only), so
+ * X = A_qq^-1 A_qv is too, and the contact rows A_zq, A_zv are sparse (a
+ * contact's penetration depends on the joints between its two bodies). */
 static int block_setup(SUNLinearSolver LS, SUNMatrix M) {
   block_content *c = BLOCK(LS);
   int custom = SUNMatGetID(M) == SUNMATRIX_CUSTOM;
   const double *A = custom ? NEWTON(M)->J : SUNDenseMatrix_Data(M);
-  double a = custom ? NEWTON(M)->a : 1.0, b = custom ? NEWTON(M)->b : 0.0, na = -a;
+  double a = custom ? NEWTON(M)->a : 1.0, b = custom ? NEWTON(M)->b : 0.0;
   int n = c->n, nq = c->nq, nv = c->nv, nz = c->nz, info = 0, v0 = nq, z0 = nq + nv;
   int ldq = nq > 0 ? nq : 1, ldv = nv > 0 ? nv : 1;
-  double one = 1.0;
   c->A = A, c->a = a, c->b = b;
-  /* A_qq blocks: LU; X = A_qq^-1 A_qv */
-  for (int j = 0; j < nv; j++)
-    for (int i = 0; i < nq; i++) c->X[(size_t)j * nq + i] = a * A[(size_t)(v0 + j) * n + i];
+  /* A_qq blocks: LU; X blocks = A_qq^-1 A_qv */
   double *lu = c->blu;
   for (int k = 0; k < c->nblock; k++) {
-    int a0 = c->badr[k], m = c->bn[k];
+    int a0 = c->badr[k], m = c->bn[k], w0 = c->bvadr[k], w = c->bnv[k];
     for (int j = 0; j < m; j++)
       for (int i = 0; i < m; i++) lu[j * m + i] = a * A[(size_t)(a0 + j) * n + a0 + i] + (i == j ? b : 0.0);
+    for (int j = w0; j < w0 + w; j++)
+      for (int i = a0; i < a0 + m; i++) c->X[(size_t)j * nq + i] = a * A[(size_t)(v0 + j) * n + i];
     dgetrf_(&m, &m, lu, &m, c->bpiv + a0, &info);
-    if (info) break;
-    if (nv > 0) dgetrs_("N", &m, &nv, lu, &m, c->bpiv + a0, c->X + a0, &ldq, &info);
-    if (info) break;
+    if (info == 0 && w > 0) dgetrs_("N", &m, &w, lu, &m, c->bpiv + a0, c->X + (size_t)w0 * nq + a0, &ldq, &info);
+    if (info) {
+      c->last_flag = info;
+      return info > 0 ? SUNLS_LUFACT_FAIL : SUNLS_PACKAGE_FAIL_UNREC;
+    }
     lu += m * m;
-  }
-  if (info) {
-    c->last_flag = info;
-    return info > 0 ? SUNLS_LUFACT_FAIL : SUNLS_PACKAGE_FAIL_UNREC;
   }
   /* B = A_vz A_zz^-1 */
   for (int e = 0; e < nz; e++) {
@@ -270,17 +272,33 @@ static int block_setup(SUNLinearSolver LS, SUNMatrix M) {
     c->dz[e] = dz;
     for (int i = 0; i < nv; i++) c->B[(size_t)e * nv + i] = a * A[(size_t)(z0 + e) * n + v0 + i] / dz;
   }
-  /* Cq = A_vq - B A_zq; S = A_vv - B A_zv - Cq X (A_zq = a J_zq, A_zv = a J_zv) */
+  /* Cq = A_vq - B A_zq and S = A_vv - B A_zv, over the nonzeros of the contact rows */
   for (int j = 0; j < nq; j++)
     for (int i = 0; i < nv; i++) c->Cq[(size_t)j * nv + i] = a * A[(size_t)j * n + v0 + i];
   for (int j = 0; j < nv; j++)
     for (int i = 0; i < nv; i++) c->S[(size_t)j * nv + i] = a * A[(size_t)(v0 + j) * n + v0 + i] + (i == j ? b : 0.0);
-  if (nz > 0 && nv > 0) {
-    if (nq > 0) dgemm_("N", "N", &nv, &nq, &nz, &na, c->B, &ldv, A + z0, &n, &one, c->Cq, &ldv);
-    dgemm_("N", "N", &nv, &nv, &nz, &na, c->B, &ldv, A + (size_t)v0 * n + z0, &n, &one, c->S, &ldv);
+  for (int e = 0; e < nz; e++) {
+    const double *Be = c->B + (size_t)e * nv;
+    for (int j = 0; j < nq + nv; j++) {
+      double r = a * A[(size_t)j * n + z0 + e]; /* A_z(e), column j */
+      if (r == 0) continue;
+      double *dst = j < nq ? c->Cq + (size_t)j * nv : c->S + (size_t)(j - nq) * nv;
+      for (int i = 0; i < nv; i++) dst[i] -= r * Be[i];
+    }
   }
-  double minus = -1.0;
-  if (nq > 0 && nv > 0) dgemm_("N", "N", &nv, &nv, &nq, &minus, c->Cq, &ldv, c->X, &ldq, &one, c->S, &ldv);
+  /* S -= Cq X, joint block by joint block */
+  for (int k = 0; k < c->nblock; k++) {
+    int a0 = c->badr[k], m = c->bn[k], w0 = c->bvadr[k], w = c->bnv[k];
+    for (int j = w0; j < w0 + w; j++) {
+      double *Sj = c->S + (size_t)j * nv;
+      for (int l = a0; l < a0 + m; l++) {
+        double x = c->X[(size_t)j * nq + l];
+        if (x == 0) continue;
+        const double *Cl = c->Cq + (size_t)l * nv;
+        for (int i = 0; i < nv; i++) Sj[i] -= Cl[i] * x;
+      }
+    }
+  }
   if (nv > 0) dgetrf_(&nv, &nv, c->S, &ldv, c->spiv, &info);
   c->last_flag = info;
   return info > 0 ? SUNLS_LUFACT_FAIL : info < 0 ? SUNLS_PACKAGE_FAIL_UNREC : 0;
@@ -292,7 +310,7 @@ static int block_solve(SUNLinearSolver LS, SUNMatrix M, N_Vector x, N_Vector bve
   const double *A = c->A, *b = N_VGetArrayPointer(bvec);
   double *xd = N_VGetArrayPointer(x), one = 1.0, minus = -1.0;
   int n = c->n, nq = c->nq, nv = c->nv, nz = c->nz, info = 0, inc = 1, v0 = nq, z0 = nq + nv;
-  int ldq = nq > 0 ? nq : 1, ldv = nv > 0 ? nv : 1, nrhs = 1;
+  int ldv = nv > 0 ? nv : 1, nrhs = 1;
   if (xd != b) memcpy(xd, b, sizeof(double) * (size_t)n);
   double *xq = xd, *xv = xd + v0, *xz = xd + z0;
   /* t_q = A_qq^-1 b_q, block by block (kept in xq) */
@@ -307,8 +325,12 @@ static int block_solve(SUNLinearSolver LS, SUNMatrix M, N_Vector x, N_Vector bve
     if (nz > 0) dgemv_("N", &nv, &nz, &minus, c->B, &ldv, xz, &inc, &one, xv, &inc);
     if (nq > 0) dgemv_("N", &nv, &nq, &minus, c->Cq, &ldv, xq, &inc, &one, xv, &inc);
     if (info == 0) dgetrs_("N", &nv, &nrhs, c->S, &ldv, c->spiv, xv, &ldv, &info);
-    /* x_q = t_q - X x_v */
-    if (nq > 0) dgemv_("N", &nq, &nv, &minus, c->X, &ldq, xv, &inc, &one, xq, &inc);
+  }
+  /* x_q = t_q - X x_v, joint block by joint block */
+  for (int k = 0; k < c->nblock; k++) {
+    int a0 = c->badr[k], m = c->bn[k], w0 = c->bvadr[k], w = c->bnv[k];
+    for (int j = w0; j < w0 + w; j++)
+      for (int i = a0; i < a0 + m; i++) xq[i] -= c->X[(size_t)j * nq + i] * xv[j];
   }
   /* x_z = (b_z - A_zq x_q - A_zv x_v) / diag(A_zz) */
   if (nz > 0) {
@@ -322,6 +344,11 @@ static int block_solve(SUNLinearSolver LS, SUNMatrix M, N_Vector x, N_Vector bve
 }
 
 static sunindextype block_last_flag(SUNLinearSolver S) { return BLOCK(S)->last_flag; }
+
+static int block_initialize(SUNLinearSolver S) {
+  BLOCK(S)->last_flag = 0;
+  return 0;
+}
 
 static int block_free(SUNLinearSolver S) {
   if (!S) return 0;
@@ -344,7 +371,7 @@ SUNLinearSolver nm_block_solver(N_Vector y, SUNMatrix A, SUNContext ctx, const n
   if (!S) return NULL;
   S->ops->gettype = lapack_type;
   S->ops->getid = lapack_id;
-  S->ops->initialize = lapack_initialize;
+  S->ops->initialize = block_initialize;
   S->ops->setup = block_setup;
   S->ops->solve = block_solve;
   S->ops->lastflag = block_last_flag;
@@ -360,8 +387,8 @@ SUNLinearSolver nm_block_solver(N_Vector y, SUNMatrix A, SUNContext ctx, const n
   for (int i = 0; i < m->size.nbody; i++)
     if (m->body_nq[i] > 0) nblock++, nlu += (size_t)m->body_nq[i] * m->body_nq[i];
   size_t nd = nlu + (size_t)nq * nv + (size_t)nv * nz + (size_t)nv * nq + (size_t)nv * nv + nz + nq;
-  size_t ni = 2 * (size_t)nblock + nq + nv;
-  c->buffer = malloc(sizeof(double) * (nd + 1) + sizeof(int) * (ni + 1));
+  size_t ni = 4 * (size_t)nblock + nq + nv;
+  c->buffer = calloc(1, sizeof(double) * (nd + 1) + sizeof(int) * (ni + 1));
   if (!c->buffer) {
     block_free(S);
     return NULL;
@@ -377,12 +404,16 @@ SUNLinearSolver nm_block_solver(N_Vector y, SUNMatrix A, SUNContext ctx, const n
   int *ip = (int *)((double *)c->buffer + nd + 1);
   c->badr = ip, ip += nblock;
   c->bn = ip, ip += nblock;
+  c->bvadr = ip, ip += nblock;
+  c->bnv = ip, ip += nblock;
   c->bpiv = ip, ip += nq;
   c->spiv = ip;
   c->n = m->nstate, c->nq = nq, c->nv = nv, c->nz = nz, c->nblock = 0;
   for (int i = 0; i < m->size.nbody; i++)
     if (m->body_nq[i] > 0) {
       c->badr[c->nblock] = m->body_qadr[i];
+      c->bvadr[c->nblock] = m->body_vadr[i];
+      c->bnv[c->nblock] = m->body_nv[i];
       c->bn[c->nblock++] = m->body_nq[i];
     }
   return S;

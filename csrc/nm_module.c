@@ -778,6 +778,56 @@ static PyObject *Simulation_derivative(SimulationObject *self, PyObject *args, P
   return out;
 }
 
+/* x of (I - gamma J) x = b, J the tangent Jacobian at (t, state), by the
+ * CVODE integrators' linear solver (0 block, 1 dense): for tests. */
+static PyObject *Simulation_newton_solve(SimulationObject *self, PyObject *args) {
+  double t, gamma;
+  PyObject *so, *bo;
+  int ls;
+  if (!PyArg_ParseTuple(args, "dOdOi", &t, &so, &gamma, &bo, &ls)) return NULL;
+  if (!sim_ready(self)) return NULL;
+  if (ls != NM_LS_BLOCK && ls != NM_LS_DENSE) {
+    PyErr_Format(PyExc_ValueError, "unknown linear solver code %d", ls);
+    return NULL;
+  }
+  const nm_model *m = self->model->m;
+  PyArrayObject *s = (PyArrayObject *)PyArray_FROMANY(so, NPY_DOUBLE, 1, 1, NPY_ARRAY_CARRAY | NPY_ARRAY_FORCECAST);
+  PyArrayObject *b = s ? (PyArrayObject *)PyArray_FROMANY(bo, NPY_DOUBLE, 1, 1, NPY_ARRAY_CARRAY | NPY_ARRAY_FORCECAST)
+                       : NULL;
+  if (!s || !b || PyArray_SIZE(s) != m->nstate || PyArray_SIZE(b) != m->nstate) {
+    if (s && b) PyErr_Format(PyExc_ValueError, "state and b: expected %d values each", m->nstate);
+    Py_XDECREF(s);
+    Py_XDECREF(b);
+    return NULL;
+  }
+  npy_intp n = m->nstate;
+  PyObject *out = PyArray_SimpleNew(1, &n, NPY_DOUBLE);
+  double *saved = (double *)malloc(sizeof(double) * (size_t)(n ? n : 1));
+  if (!out || !saved) {
+    Py_XDECREF(out);
+    Py_DECREF(s);
+    Py_DECREF(b);
+    free(saved);
+    return PyErr_NoMemory();
+  }
+  nm_data *d = self->d;
+  double t0 = d->t;
+  memcpy(saved, d->state, sizeof(double) * (size_t)n);
+  nm_error err = {NM_OK, ""};
+  nm_status st = nm_newton_solve(m, d, t, (double *)PyArray_DATA(s), gamma, (nm_linear_solver)ls,
+                                 (double *)PyArray_DATA(b), (double *)PyArray_DATA((PyArrayObject *)out), &err);
+  memcpy(d->state, saved, sizeof(double) * (size_t)n);
+  d->t = t0;
+  free(saved);
+  Py_DECREF(s);
+  Py_DECREF(b);
+  if (st) {
+    Py_DECREF(out);
+    return raise_status(&err);
+  }
+  return out;
+}
+
 /* Seconds per right-hand-side evaluation at the current state, measured
  * over n evaluations in C (for benchmarks; the GIL is released). */
 static PyObject *Simulation_time_rhs(SimulationObject *self, PyObject *args) {
@@ -832,6 +882,8 @@ static PyMethodDef Simulation_methods[] = {
     {"get_state", (PyCFunction)Simulation_get_state, METH_NOARGS, "get_state() -> (t, state)"},
     {"run", (PyCFunction)Simulation_run, METH_VARARGS, "run(times, t_end) -> Record"},
     {"evaluate", (PyCFunction)Simulation_evaluate, METH_VARARGS, "evaluate(t, state) -> dict"},
+    {"newton_solve", (PyCFunction)Simulation_newton_solve, METH_VARARGS,
+     "newton_solve(t, state, gamma, b, solver) -> x of (I - gamma J) x = b (tangent J; solver 0 block, 1 dense)"},
     {"derivative", (PyCFunction)(void (*)(void))Simulation_derivative, METH_VARARGS | METH_KEYWORDS,
      "derivative(t, state, jacobian=False) -> f(t, y), or the element-tangent Jacobian df/dy (n x n)"},
     {NULL, NULL, 0, NULL}};

@@ -244,6 +244,47 @@ done:
   return st;
 }
 
+/* One Newton system (I - gamma J) x = b with the tangent Jacobian at (t,
+ * y), solved by the linear solver `ls` exactly as run_cvode sets it up
+ * (for tests of the solvers). */
+nm_status nm_newton_solve(const nm_model *m, nm_data *d, double t, const double *y, double gamma,
+                          nm_linear_solver ls, const double *b, double *x, nm_error *err) {
+  solver_ctx c = {m, d, {NM_OK, ""}, ""};
+  int n = m->nstate;
+  nm_status st = NM_OK;
+  SUNContext ctx = make_context(&c);
+  if (!ctx) return nm_fail(err, NM_ERR_MEMORY, "Newton solve: could not create a SUNDIALS context");
+  N_Vector yv = N_VNew_Serial(n, ctx), bv = yv ? N_VClone(yv) : NULL, xv = yv ? N_VClone(yv) : NULL;
+  SUNMatrix A = ls == NM_LS_BLOCK ? nm_newton_matrix(n, ctx) : NULL;
+  if (!A) A = SUNDenseMatrix(n, n, ctx);
+  SUNLinearSolver S = !yv || !A ? NULL : ls == NM_LS_DENSE ? nm_dense_solver(yv, A, ctx) : nm_block_solver(yv, A, ctx, m);
+  if (!yv || !bv || !xv || !A || !S) {
+    st = nm_fail(err, NM_ERR_MEMORY, "Newton solve: out of memory");
+    goto done;
+  }
+  memcpy(N_VGetArrayPointer(yv), y, sizeof(double) * (size_t)n);
+  memcpy(N_VGetArrayPointer(bv), b, sizeof(double) * (size_t)n);
+  SUNMatZero(A);
+  if (jac_cb(t, yv, NULL, A, &c, NULL, NULL, NULL)) {
+    st = nm_fail(err, NM_ERR_SOLVER, "Newton solve: %s", c.rhs_err.msg);
+    goto done;
+  }
+  if (SUNMatScaleAddI(-gamma, A) || SUNLinSolInitialize(S) || SUNLinSolSetup(S, A) ||
+      SUNLinSolSolve(S, A, xv, bv, 0.0)) {
+    st = nm_fail(err, NM_ERR_SOLVER, "Newton solve: the linear solver failed (flag %ld)", (long)SUNLinSolLastFlag(S));
+    goto done;
+  }
+  memcpy(x, N_VGetArrayPointer(xv), sizeof(double) * (size_t)n);
+done:
+  if (S) SUNLinSolFree(S);
+  if (A) SUNMatDestroy(A);
+  if (xv) N_VDestroy(xv);
+  if (bv) N_VDestroy(bv);
+  if (yv) N_VDestroy(yv);
+  SUNContext_Free(&ctx);
+  return st;
+}
+
 /* ----------------------------------------------------------- ARKODE */
 
 #if NM_ARKODE_GENERIC

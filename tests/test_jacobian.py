@@ -190,3 +190,24 @@ def test_block_elimination_solves_the_same_newton_systems(jacobian):
 def test_bad_linear_solver_name():
     with pytest.raises(ValueError, match="unknown linear_solver 'sparse'"):
         nm.Simulation(nm.load_model("vanderhorst2002_ligamentous"), linear_solver="sparse")
+
+
+@pytest.mark.parametrize("gamma", [1e-5, 1e-3])
+def test_block_solver_solves_newton_systems_exactly(neck_mid_impact, gamma):
+    """One Newton system (I - gamma J) x = b of the loaded, moving neck:
+    the block elimination solves it to round-off (backward error), as one
+    dense LU does, and both agree with numpy's solve of the assembled
+    matrix as far as its conditioning (about 1e11 to 1e14, from the mix
+    of units) allows."""
+    model, sim, t, y = neck_mid_impact
+    rng = np.random.default_rng(7)
+    b = rng.standard_normal(len(y)) * np.concatenate([np.full(model.nq + model.nv, 1.0),
+                                                      np.full(len(y) - model.nq - model.nv, 100.0)])
+    J = sim._core.derivative(t, y, jacobian=True)
+    A = np.eye(len(y)) - gamma * J
+    reference = np.linalg.solve(A, b)
+    for code in (0, 1):  # block, dense
+        x = sim._core.newton_solve(t, y, gamma, b, code)
+        backward = np.linalg.norm(A @ x - b) / (np.linalg.norm(A, 2) * np.linalg.norm(x))
+        assert backward < 1e-15, f"solver {code}: backward error {backward:.1e}"
+        assert np.linalg.norm(x - reference) < 1e-9 * np.linalg.norm(reference)
