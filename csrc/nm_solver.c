@@ -196,6 +196,10 @@ static nm_status run_cvode(const nm_model *m, nm_data *d, const nm_options *opt,
   if ((flag = CVodeInit(mem, rhs_cb, d->t, y)) || (flag = CVodeSVtolerances(mem, opt->rtol, atol)) ||
       (flag = CVodeSetUserData(mem, &c)) || (flag = CVodeSetLinearSolver(mem, LS, A)) ||
       (opt->jacobian == NM_JAC_TANGENT && (flag = CVodeSetJacFn(mem, jac_cb))) ||
+      /* BDF stability limit detection: the neck's lightly damped vertebral
+       * modes sit near the imaginary axis, where BDF orders 3-5 are unstable;
+       * without it some tolerances took 8x the steps (docs/benchmarks.md) */
+      (opt->method == NM_INT_CVODE_BDF && (flag = CVodeSetStabLimDet(mem, SUNTRUE))) ||
       (flag = CVodeSetMaxNumSteps(mem, opt->max_num_steps)) || (flag = CVodeSetStopTime(mem, t_end)) ||
       (opt->max_step > 0 && (flag = CVodeSetMaxStep(mem, opt->max_step))) ||
       (opt->first_step > 0 && (flag = CVodeSetInitStep(mem, opt->first_step)))) {
