@@ -314,12 +314,15 @@ typedef struct {
   double *jac_tmp;             /* 6 x nv */
   double *jac_g;               /* nv: one direction's gradient */
   double *jac_zcol;            /* ncontact x nv: M^-1 times contact gradients */
-  int *jac_bend;               /* nbody: end of the nonzero columns of each body's Jacobian */
+  double *eval_state;          /* nstate: the state of the last nm_forward, at eval_t (its outputs' state) */
+  double eval_t;
   double *jac_gc;              /* ncontact x nv: gradient of each contact's penetration */
   double *jac_cinfo;           /* ncontact x 2: force slope in h (0/1), force slope in u (clamped), N/m */
   double *jac_dirw;            /* 6 nbody: one element direction's body-space gradient */
   int *jac_dirslot, *jac_dirbody; /* nbody each: slot of a body in the direction (-1 = none), bodies in it */
   int jac_dirn;                /* bodies in the current direction */
+  int jac_dirmax;              /* the highest of them */
+  int jac_dirext;              /* it touched a prescribed body (its loads on the states are not balanced) */
 
   /* inputs */
   double *excitation;          /* nline x 3: neural input u0, u1, onset t_on of muscles */

@@ -39,13 +39,13 @@ static void data_layout(const nm_model *m, nm_data *d, nm_arena *a) {
   TAKE(jac_tmp, 6 * m->nv);
   TAKE(jac_g, m->nv);
   TAKE(jac_zcol, m->size.ncontact * m->nv);
+  TAKE(eval_state, m->nstate);
   TAKE(jac_gc, m->size.ncontact * m->nv);
   TAKE(jac_cinfo, 2 * m->size.ncontact);
   TAKE(jac_dirw, 6 * nb);
 #undef TAKE
   d->jac_dirslot = (int *)nm_arena_take(a, sizeof(int) * (size_t)nb);
   d->jac_dirbody = (int *)nm_arena_take(a, sizeof(int) * (size_t)nb);
-  d->jac_bend = (int *)nm_arena_take(a, sizeof(int) * (size_t)nb);
 }
 
 nm_data *nm_data_alloc(const nm_model *m, nm_error *err) {
@@ -94,11 +94,13 @@ void nm_data_reset(const nm_model *m, nm_data *d) {
     d->excitation[3 * e + 2] = p[NM_MUS_TON];
   }
   for (int k = 0; k < 7; k++) d->act_memo[k] = NAN; /* matches no neural input */
+  d->eval_t = NAN;                                   /* nothing evaluated yet */
   d->nrhs = 0;
 }
 
 nm_status nm_data_set_excitation(const nm_model *m, nm_data *d, int e, double u0, double u1, double t_on,
                                  nm_error *err) {
+  d->eval_t = NAN; /* new inputs: the last evaluation's outputs are stale */
   if (e < 0 || e >= m->size.nline)
     return nm_fail(err, NM_ERR_INPUT, "neural input: line element %d does not exist", e);
   const char *name = nm_name(m->line_name, e);
@@ -166,6 +168,7 @@ static void motion_from_displacement(int n, const double *t, const double *x, do
 
 nm_status nm_data_set_motion(const nm_model *m, nm_data *d, const int kinds[6], int n, const double *t,
                              const double *samples, const double *init, nm_error *err) {
+  d->eval_t = NAN; /* new inputs: the last evaluation's outputs are stale */
   int root = -1;
   for (int i = 0; i < m->size.nbody; i++)
     if (m->body_joint[i] == NM_JOINT_PRESCRIBED) root = i;
@@ -236,6 +239,7 @@ void nm_motion_eval(const nm_motion *mo, double t, double val[6], double vel[6],
 
 nm_status nm_data_set_field(nm_data *d, const double constant[3], const int n[3], const double *const t[3],
                             const double *const a[3], nm_error *err) {
+  d->eval_t = NAN; /* new inputs: the last evaluation's outputs are stale */
   if (!nm_all_finite(constant, 3)) return nm_fail(err, NM_ERR_INPUT, "field: a value is NaN or infinite");
   size_t total = 0;
   for (int c = 0; c < 3; c++) {
@@ -273,6 +277,7 @@ nm_status nm_data_set_field(nm_data *d, const double constant[3], const int n[3]
 nm_status nm_data_set_loads(const nm_model *m, nm_data *d, int n, const int *body, const int *frame,
                             const double *point, const double *wrench, int nt, const double *t,
                             const double *scale, nm_error *err) {
+  d->eval_t = NAN; /* new inputs: the last evaluation's outputs are stale */
   if (n < 0 || n > NM_MAX_ITEMS) return nm_fail(err, NM_ERR_INPUT, "applied loads: bad count %d", n);
   if (nt < 0 || nt == 1)
     return nm_fail(err, NM_ERR_INPUT, "applied loads: a scale history needs at least two samples");
@@ -321,6 +326,7 @@ nm_status nm_data_set_loads(const nm_model *m, nm_data *d, int n, const int *bod
 }
 
 nm_status nm_data_set_relaxation(nm_data *d, double rate, nm_error *err) {
+  d->eval_t = NAN; /* new inputs: the last evaluation's outputs are stale */
   if (!(rate >= 0) || !isfinite(rate))
     return nm_fail(err, NM_ERR_INPUT, "relaxation rate %g 1/s must be finite and non-negative", rate);
   d->relax_rate = rate;
@@ -468,6 +474,8 @@ nm_status nm_forward(const nm_model *m, nm_data *d, nm_error *err) {
                    nm_dominant_name(m, d, who, sizeof who));
   }
   d->nrhs++;
+  memcpy(d->eval_state, d->state, sizeof(double) * (size_t)m->nstate);
+  d->eval_t = d->t;
   return NM_OK;
 }
 

@@ -44,6 +44,8 @@
 void nm_jdir_begin(const nm_model *m, nm_data *d) {
   (void)m;
   d->jac_dirn = 0;
+  d->jac_dirmax = -1;
+  d->jac_dirext = 0;
 }
 
 static double *dir_slot(nm_data *d, int b) {
@@ -51,13 +53,17 @@ static double *dir_slot(nm_data *d, int b) {
   if (s < 0) {
     s = d->jac_dirslot[b] = d->jac_dirn++;
     d->jac_dirbody[s] = b;
+    if (b > d->jac_dirmax) d->jac_dirmax = b;
     for (int k = 0; k < 6; k++) d->jac_dirw[6 * s + k] = 0;
   }
   return d->jac_dirw + 6 * s;
 }
 
 void nm_jdir_point(const nm_model *m, nm_data *d, int b, const double *x, const double *a) {
-  if (m->body_joint[b] == NM_JOINT_PRESCRIBED) return; /* its twist is no state's: a zero Jacobian row */
+  if (m->body_joint[b] == NM_JOINT_PRESCRIBED) { /* its twist is no state's; the rest is not balanced */
+    d->jac_dirext = 1;
+    return;
+  }
   double r[3], rxa[3], *w = dir_slot(d, b);
   nm_sub3(r, x, d->xpos + 3 * b);
   nm_cross3(rxa, r, a);
@@ -66,21 +72,52 @@ void nm_jdir_point(const nm_model *m, nm_data *d, int b, const double *x, const 
 }
 
 void nm_jdir_angular(const nm_model *m, nm_data *d, int b, const double *a) {
-  if (m->body_joint[b] == NM_JOINT_PRESCRIBED) return;
+  if (m->body_joint[b] == NM_JOINT_PRESCRIBED) {
+    d->jac_dirext = 1;
+    return;
+  }
   nm_addto3(dir_slot(d, b), a);
 }
 
-/* The direction's gradient g = sum_b J_b^T w_b in the velocities */
-static void direction_gradient(const nm_model *m, const nm_data *d, double *restrict g) {
-  int nv = m->nv;
+/* The direction's gradient g = sum_b J_b^T w_b in the velocities, by one
+ * pass from the highest body it touches toward the root: each body's own
+ * joint takes S^T W of everything gathered at it, which then moves to the
+ * parent as (W_w + r x W_v; W_v), r from the parent's origin. Element loads
+ * are balanced (forces and moments sum to zero) unless a prescribed body
+ * was left out, so once everything has gathered at one body the joints
+ * from there down get nothing and the pass stops. Sets g's nonzero span
+ * [*lo, *hi] (empty: *lo > *hi). */
+static void direction_gradient(const nm_model *m, nm_data *d, double *restrict g, int *lo, int *hi) {
+  int nv = m->nv, pending = d->jac_dirn;
   for (int j = 0; j < nv; j++) g[j] = 0;
-  for (int s = 0; s < d->jac_dirn; s++) {
-    int b = d->jac_dirbody[s], jend = d->jac_bend[b]; /* J_b is zero past its joint's last velocity */
-    const double *w = d->jac_dirw + 6 * s, *restrict Jb = d->jac_body + (size_t)6 * b * nv;
-    for (int k = 0; k < 6; k++)
-      if (w[k] != 0)
-        for (int j = 0; j < jend; j++) g[j] += w[k] * Jb[(size_t)k * nv + j];
+  *lo = nv, *hi = -1;
+  for (int b = d->jac_dirmax; b >= 0 && pending > 0; b--) {
+    int s = d->jac_dirslot[b];
+    if (s < 0) continue;
+    if (--pending == 0 && !d->jac_dirext) break;
+    double W[6];
+    for (int k = 0; k < 6; k++) W[k] = d->jac_dirw[6 * s + k];
+    const double *Jb = d->jac_body + (size_t)6 * b * nv; /* its own columns: the joint's world motion subspace */
+    for (int j = m->body_vadr[b]; j < m->body_vadr[b] + m->body_nv[b]; j++) {
+      double sum = 0;
+      for (int r = 0; r < 6; r++) sum += Jb[(size_t)r * nv + j] * W[r];
+      g[j] = sum;
+      if (j < *lo) *lo = j;
+      if (j > *hi) *hi = j;
+    }
+    int p = m->body_parent[b];
+    if (p < 0 || m->body_joint[p] == NM_JOINT_PRESCRIBED) continue;
+    int fresh = d->jac_dirslot[p] < 0;
+    double r[3], rxv[3], *Wp = dir_slot(d, p);
+    pending += fresh;
+    nm_sub3(r, d->xpos + 3 * b, d->xpos + 3 * p);
+    nm_cross3(rxv, r, W + 3);
+    for (int k = 0; k < 3; k++) {
+      Wp[k] += W[k] + rxv[k];
+      Wp[3 + k] += W[3 + k];
+    }
   }
+  for (int s = 0; s < d->jac_dirn; s++) d->jac_dirslot[d->jac_dirbody[s]] = -1;
 }
 
 /* Row i of K += a g^T and C += b g^T over columns [j0, j1) */
@@ -91,22 +128,13 @@ static void rank_one_row(double *restrict Ki, double *restrict Ci, const double 
 }
 
 /* End a direction: its gradient g (into g_out if given) and the rank-one
- * updates K -= k g g^T, C -= c g g^T. An element's loads are internal to
- * the bodies it touches, so g vanishes on the joints below the lowest of
- * them and above the highest (round-off there is dropped): the update
- * covers only the span of joints between, 6 x 6 for a single level. */
+ * updates K -= k g g^T, C -= c g g^T over g's span (6 x 6 for a single
+ * level). */
 void nm_jdir_end(const nm_model *m, nm_data *d, double k, double c, double *g_out) {
-  int nv = m->nv;
+  int nv = m->nv, lo, hi;
   double *g = g_out ? g_out : d->jac_g;
-  direction_gradient(m, d, g);
-  for (int s = 0; s < d->jac_dirn; s++) d->jac_dirslot[d->jac_dirbody[s]] = -1;
+  direction_gradient(m, d, g, &lo, &hi);
   if (k == 0 && c == 0) return;
-  double gmax = 0;
-  for (int j = 0; j < nv; j++) gmax = fabs(g[j]) > gmax ? fabs(g[j]) : gmax;
-  double tiny = 1e-12 * gmax;
-  int lo = 0, hi = nv - 1;
-  while (lo <= hi && fabs(g[lo]) <= tiny) lo++;
-  while (hi >= lo && fabs(g[hi]) <= tiny) hi--;
   for (int i = lo; i <= hi; i++) /* upper triangles; nm_jacobian mirrors them */
     rank_one_row(d->jac_k + (size_t)i * nv, d->jac_c + (size_t)i * nv, g, -k * g[i], -c * g[i], i, hi + 1);
 }
@@ -248,10 +276,14 @@ static double *col(double *J, int ld, int j) { return J + (size_t)j * ld; }
 nm_status nm_jacobian(const nm_model *m, nm_data *d, double t, const double *y, double *J, int ld,
                       nm_error *err) {
   int n = m->nstate, nq = m->nq, nv = m->nv, nb = m->size.nbody;
+  /* CVODE asks for the Jacobian where it has just evaluated f: reuse that */
+  int fresh = d->eval_t == t && memcmp(d->eval_state, y, sizeof(double) * (size_t)n) == 0;
   d->t = t;
   if (y != d->state) memcpy(d->state, y, sizeof(double) * (size_t)n);
-  nm_status st = nm_forward(m, d, err);
-  if (st) return st;
+  if (!fresh) {
+    nm_status st = nm_forward(m, d, err);
+    if (st) return st;
+  }
   for (int j = 0; j < n; j++) memset(col(J, ld, j), 0, sizeof(double) * (size_t)n);
   if (nv == 0) return NM_OK;
 
@@ -259,10 +291,6 @@ nm_status nm_jacobian(const nm_model *m, nm_data *d, double t, const double *y, 
    * stiffness K and damping C */
   double *K = d->jac_k, *C = d->jac_c, *L = d->jac_mass;
   nm_tree_body_jacobians(m, d, d->jac_body);
-  for (int b = 0; b < nb; b++) { /* columns past a body's own joint are zero in J_b */
-    int p = m->body_parent[b];
-    d->jac_bend[b] = m->body_nv[b] > 0 ? m->body_vadr[b] + m->body_nv[b] : p >= 0 ? d->jac_bend[p] : 0;
-  }
   for (int b = 0; b < nb; b++) d->jac_dirslot[b] = -1;
   memset(K, 0, sizeof(double) * (size_t)nv * nv);
   memset(C, 0, sizeof(double) * (size_t)nv * nv);

@@ -211,3 +211,19 @@ def test_block_solver_solves_newton_systems_exactly(neck_mid_impact, gamma):
         backward = np.linalg.norm(A @ x - b) / (np.linalg.norm(A, 2) * np.linalg.norm(x))
         assert backward < 1e-15, f"solver {code}: backward error {backward:.1e}"
         assert np.linalg.norm(x - reference) < 1e-9 * np.linalg.norm(reference)
+
+
+def test_jacobian_sees_new_inputs_at_the_same_state(neck_mid_impact):
+    """The Jacobian reuses the last evaluation when it is asked at the
+    state just evaluated; new inputs at that same state (here the T1
+    motion, which moves T1 and every element attached to it) must not be
+    missed."""
+    model, sim, t, y = neck_mid_impact
+    other = nm.Simulation(model, motion=nm.pulses.nbdl_frontal_t1())
+    other._core.derivative(t, y)
+    moving = other._core.derivative(t, y, jacobian=True)
+    other.set_motion(nm.pulses.nbdl_frontal_t1(vertical=True))
+    changed = other._core.derivative(t, y, jacobian=True)
+    fresh = nm.Simulation(model, motion=nm.pulses.nbdl_frontal_t1(vertical=True))
+    np.testing.assert_array_equal(changed, fresh._core.derivative(t, y, jacobian=True))
+    assert np.abs(moving - changed).max() > 0
