@@ -24,9 +24,11 @@ def tol(rtol, **kw):
 
 SETTINGS = [
     (tol(1e-2, integrator="cvode_bdf"), tol(1e-3, integrator="cvode_bdf")),
+    (tol(5e-3, integrator="cvode_bdf"), tol(5e-4, integrator="cvode_bdf")),
     (tol(1e-3, integrator="cvode_bdf"), tol(1e-4, integrator="cvode_bdf")),
     (tol(1e-4, integrator="cvode_bdf"), tol(1e-5, integrator="cvode_bdf")),
-    # before the tangent Jacobian and the block solver (session 2's best): for the ratio
+    # CVODE's difference-quotient Jacobian and one dense LU (the solver before the tangent
+    # Jacobian and the block solver): for the ratio
     (tol(1e-3, integrator="cvode_bdf", jacobian="dq", linear_solver="dense"),
      tol(1e-4, integrator="cvode_bdf", jacobian="dq", linear_solver="dense")),
     (tol(1e-4, integrator="arkode_erk"), tol(1e-5, integrator="arkode_erk")),
@@ -74,8 +76,8 @@ def main():
     rhs, jac = evaluation_us(model, 1.0), evaluation_us(model, 1.0, jacobian=True)
     print(f"right-hand side at t = 0.15 s: {rhs:.1f} us (full model, active), "
           f"{evaluation_us(ligamentous, 0.0):.1f} us (ligamentous model)")
-    print(f"tangent Jacobian: {jac:.0f} us ({jac / rhs:.1f} right-hand sides; difference quotients: "
-          f"{model._core.info()['nstate'] + 1} right-hand sides)")
+    print(f"tangent Jacobian: {jac:.0f} us ({jac / rhs:.1f} right-hand sides, after an evaluation at the same "
+          f"state as CVODE calls it; difference quotients: {model._core.info()['nstate'] + 1} right-hand sides)")
     print()
     head = (f"{'muscles':8s} {'settings':58s} {'steps':>6s} {'evals':>6s} {'jac':>5s} {'wall':>8s} "
             f"{'peak head':>10s} {'at':>6s} {'vs 10x tighter':>15s}")
@@ -99,12 +101,13 @@ def main():
     if ok:
         best = min(ok, key=ok.get)
         wall = ok[best]
-        verdict = "met" if wall * 1e3 < TARGET_MS else f"missed by {wall * 1e3 / TARGET_MS:.0f}x"
+        verdict = "met" if wall * 1e3 < TARGET_MS else f"missed by {wall * 1e3 / TARGET_MS:.1f}x"
         print(f"fastest active run within 1 % of its 10x tighter tolerance: {best}, {wall * 1e3:.0f} ms; "
               f"target {TARGET_MS:.0f} ms: {verdict}")
-        old = describe(SETTINGS[3][0])
+        old = describe(SETTINGS[4][0])
         if old in active_walls:
-            print(f"against session 2's best ({old}): {active_walls[old][0] / wall:.1f}x faster")
+            print(f"against CVODE's difference-quotient Jacobian and one dense LU ({old}): "
+                  f"{active_walls[old][0] / wall:.1f}x faster")
     print("Reference: the thesis's MADYMO run of a 300 ms frontal impact took 539 CPU s (RK4, 2.5e-5 s).")
 
 
