@@ -28,9 +28,10 @@ include/sundials and lib/):
 """
 
 
-def candidate_prefixes():
-    """Installation prefixes to search, in order."""
-    if os.environ.get("SUNDIALS_DIR"):
+def candidate_prefixes(ignore_sundials_dir=False):
+    """Installation prefixes to search, in order (SUNDIALS_DIR alone when set,
+    unless ignore_sundials_dir)."""
+    if os.environ.get("SUNDIALS_DIR") and not ignore_sundials_dir:
         return [os.environ["SUNDIALS_DIR"]]
     prefixes = [os.environ["CONDA_PREFIX"]] if os.environ.get("CONDA_PREFIX") else []
     return prefixes + [sys.prefix, "/usr/local", "/usr", "/opt/homebrew", "/opt/homebrew/opt/sundials",
@@ -93,14 +94,15 @@ def lapack(sundials_library_dirs=()):
     """LAPACK for the dense Newton solves: (libraries, library_dirs) or None.
 
     Found as liblapack + libblas in the SUNDIALS library folders or the
-    system's (Debian: liblapack-dev, any BLAS such as OpenBLAS behind it).
+    system's (Debian: liblapack-dev, any BLAS such as OpenBLAS behind it),
+    also when SUNDIALS itself comes from SUNDIALS_DIR.
     NECKMODEL_LAPACK=0 builds without it (SUNDIALS' own dense LU, about 8x
     slower for the neck model's Newton matrix).
     """
     if os.environ.get("NECKMODEL_LAPACK", "1") == "0":
         return None
     dirs = list(sundials_library_dirs)
-    for prefix in candidate_prefixes():
+    for prefix in candidate_prefixes() + candidate_prefixes(ignore_sundials_dir=True):
         dirs += [d for d in library_dirs(prefix) if d not in dirs]
     for d in dirs:
         if has_library([d], "lapack") and has_library([d], "blas"):

@@ -452,6 +452,7 @@ const char *nm_dominant_name(const nm_model *m, const nm_data *d, char *buf, siz
 /* -------------------------------------------------------------- forward */
 
 nm_status nm_forward(const nm_model *m, nm_data *d, nm_error *err) {
+  d->eval_t = NAN; /* the outputs change now; valid again only if this evaluation succeeds */
   memset(d->bforce, 0, sizeof(double) * 6 * (size_t)m->size.nbody);
   d->dom_family = d->dom_index = 0;
   d->dom_load = 0;

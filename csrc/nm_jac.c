@@ -84,17 +84,17 @@ void nm_jdir_angular(const nm_model *m, nm_data *d, int b, const double *a) {
  * joint takes S^T W of everything gathered at it, which then moves to the
  * parent as (W_w + r x W_v; W_v), r from the parent's origin. Element loads
  * are balanced (forces and moments sum to zero) unless a prescribed body
- * was left out, so once everything has gathered at one body the joints
- * from there down get nothing and the pass stops. Sets g's nonzero span
+ * was left out or a part reached a root, so once everything has gathered
+ * at one body the joints from there down get nothing and the pass stops. Sets g's nonzero span
  * [*lo, *hi] (empty: *lo > *hi). */
 static void direction_gradient(const nm_model *m, nm_data *d, double *restrict g, int *lo, int *hi) {
-  int nv = m->nv, pending = d->jac_dirn;
+  int nv = m->nv, pending = d->jac_dirn, dropped = d->jac_dirext;
   for (int j = 0; j < nv; j++) g[j] = 0;
   *lo = nv, *hi = -1;
   for (int b = d->jac_dirmax; b >= 0 && pending > 0; b--) {
     int s = d->jac_dirslot[b];
     if (s < 0) continue;
-    if (--pending == 0 && !d->jac_dirext) break;
+    if (--pending == 0 && !dropped) break; /* all gathered here, and balanced */
     double W[6];
     for (int k = 0; k < 6; k++) W[k] = d->jac_dirw[6 * s + k];
     const double *Jb = d->jac_body + (size_t)6 * b * nv; /* its own columns: the joint's world motion subspace */
@@ -106,7 +106,10 @@ static void direction_gradient(const nm_model *m, nm_data *d, double *restrict g
       if (j > *hi) *hi = j;
     }
     int p = m->body_parent[b];
-    if (p < 0 || m->body_joint[p] == NM_JOINT_PRESCRIBED) continue;
+    if (p < 0 || m->body_joint[p] == NM_JOINT_PRESCRIBED) { /* gathered at a root: no joint below takes it, */
+      dropped = 1;                                         /* and what is left elsewhere is not balanced */
+      continue;
+    }
     int fresh = d->jac_dirslot[p] < 0;
     double r[3], rxv[3], *Wp = dir_slot(d, p);
     pending += fresh;
@@ -183,6 +186,7 @@ extern void dpotrs_(const char *uplo, const int *n, const int *nrhs, const doubl
 /* In-place Cholesky factor of the symmetric positive definite n x n M;
  * -1 if it is not positive definite. */
 static int spd_factor(double *M, int n) {
+  if (n <= 0) return 0;
 #ifdef NM_HAVE_LAPACK
   int info = 0;
   dpotrf_("L", &n, M, &n, &info);
@@ -206,7 +210,7 @@ static int spd_factor(double *M, int n) {
 
 /* B <- M^-1 B for nrhs contiguous columns of n, with L from spd_factor */
 static void spd_solve(const double *L, int n, double *B, int nrhs) {
-  if (nrhs <= 0) return;
+  if (nrhs <= 0 || n <= 0) return;
 #ifdef NM_HAVE_LAPACK
   int info = 0;
   dpotrs_("L", &n, &nrhs, L, &n, B, &n, &info);
@@ -285,7 +289,6 @@ nm_status nm_jacobian(const nm_model *m, nm_data *d, double t, const double *y, 
     if (st) return st;
   }
   for (int j = 0; j < n; j++) memset(col(J, ld, j), 0, sizeof(double) * (size_t)n);
-  if (nv == 0) return NM_OK;
 
   /* body Jacobians, then the element tangents summed into the generalized
    * stiffness K and damping C */
@@ -329,6 +332,7 @@ nm_status nm_jacobian(const nm_model *m, nm_data *d, double t, const double *y, 
   for (int j = 0; j < nv; j++) {
     double *cj = col(J, ld, nq + j);
     memcpy(cj + nq, C + (size_t)j * nv, sizeof(double) * (size_t)nv);
+    cj[nq + j] -= d->relax_rate; /* dynamic relaxation: exactly qacc -= rate v */
     for (int e = 0; e < m->size.ncontact; e++)
       cj[nq + nv + m->contact_zadr[e]] = m->contact_slope[e] * d->jac_gc[(size_t)e * nv + j];
   }

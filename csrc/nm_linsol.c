@@ -24,6 +24,10 @@
 #include "nm_core.h"
 #include "nm_linsol.h"
 
+#ifndef SUNLS_PACKAGE_FAIL_UNREC /* SUNDIALS 7 dropped it; CVODE treats any negative flag as unrecoverable */
+#define SUNLS_PACKAGE_FAIL_UNREC -809
+#endif
+
 #ifdef NM_HAVE_LAPACK
 
 extern void dgetrf_(const int *m, const int *n, double *a, const int *lda, int *ipiv, int *info);
@@ -191,7 +195,10 @@ SUNMatrix nm_newton_matrix(int n, SUNContext ctx) {
 
 static SUNMatrix newton_clone(SUNMatrix A) { return nm_newton_matrix(NEWTON(A)->n, A->sunctx); }
 
-double *nm_newton_matrix_jacobian(SUNMatrix A) { return NEWTON(A)->J; }
+double *nm_newton_matrix_jacobian(SUNMatrix A) {
+  NEWTON(A)->a = 1.0, NEWTON(A)->b = 0.0; /* the caller writes J itself: A = J */
+  return NEWTON(A)->J;
+}
 
 /* ------------------------------------------------------ block solver
  *

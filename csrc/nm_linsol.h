@@ -16,7 +16,8 @@ SUNLinearSolver nm_dense_solver(N_Vector y, SUNMatrix A, SUNContext ctx);
  * states. */
 SUNLinearSolver nm_block_solver(N_Vector y, SUNMatrix A, SUNContext ctx, const nm_model *m);
 /* An n x n Newton matrix a J + b I for the block solver, filled through its
- * J (dense, column-major); NULL if out of memory or without LAPACK. */
+ * J (dense, column-major; nm_newton_matrix_jacobian sets a = 1, b = 0 and
+ * returns J); NULL if out of memory or without LAPACK. */
 SUNMatrix nm_newton_matrix(int n, SUNContext ctx);
 double *nm_newton_matrix_jacobian(SUNMatrix A);
 /* once per process: keep a threaded BLAS on one thread for these small systems */

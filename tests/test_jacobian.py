@@ -227,3 +227,79 @@ def test_jacobian_sees_new_inputs_at_the_same_state(neck_mid_impact):
     fresh = nm.Simulation(model, motion=nm.pulses.nbdl_frontal_t1(vertical=True))
     np.testing.assert_array_equal(changed, fresh._core.derivative(t, y, jacobian=True))
     assert np.abs(moving - changed).max() > 0
+
+
+def two_roots_model():
+    """Two free bodies, each on its own joint to the world, joined by a
+    spring and a Kelvin element: an element whose loads reach the joint
+    tree's root along two branches."""
+    b = nm.ModelBuilder()
+    b.add_body("a", parent="world", joint="free", mass=0.5, inertia=(1e-3, 2e-3, 1.5e-3), com=(0.01, 0.0, 0.02),
+               pos=(0.0, 0.0, 0.05))
+    b.add_body("b", parent="world", joint="free", mass=0.3, inertia=(4e-4, 3e-4, 5e-4), com=(0.0, 0.01, 0.01),
+               pos=(0.03, 0.0, 0.04))
+    b.add_line("spring", [("a", (0.01, 0.0, 0.0)), ("b", (0.0, 0.01, 0.0))], curve=Curve.linear(4e4), damping=30.0,
+               tension_only=False)
+    b.add_kelvin("bushing", "a", "b", pos1=(0.015, 0.0, 0.045), curves=[Curve.linear(s) for s in
+                 (1e5, 2e5, 3e5, 20.0, 30.0, 40.0)], damping=[40.0, 50.0, 60.0, 0.01, 0.02, 0.03])
+    return b.build()
+
+
+def test_tangent_is_exact_for_loads_reaching_two_roots():
+    """A spring between bodies on separate roots, at rest in the reference
+    configuration (nothing loaded), with relaxation damping on: the tangent
+    equals the difference quotients in every block (the gradient pass
+    once dropped the second branch's joint)."""
+    model = two_roots_model()
+    sim = nm.Simulation(model)
+    sim._core.set_relaxation(30.0)
+    y = model.initial_state()
+    J = sim._core.derivative(0.0, y, jacobian=True)
+    Jd = difference_jacobian(sim, 0.0, y, model.nq, model.nv)
+    parts = blocks(model)
+    for rn in ("q", "v"):
+        for cn in ("q", "v"):
+            err = worst_column_error(J[parts[rn], parts[cn]], Jd[parts[rn], parts[cn]])
+            assert err < 1e-6, f"block d{rn}dot/d{cn}: relative error {err:.2e} in a column"
+
+
+def test_jacobian_after_a_failed_evaluation():
+    """An evaluation that fails (a Kelvin element at its gimbal lock) must
+    not leave outputs the Jacobian then mistakes for the last good state's."""
+    model = chain_builder().build()
+    y1 = rotated_state(model)
+    sim = nm.Simulation(model)
+    reference = sim._core.derivative(0.0, y1, jacobian=True)
+    sim._core.derivative(0.0, y1)
+    y2 = y1.copy()
+    y2[model.qslice("b")] = [np.cos(np.pi / 4), 0.0, np.sin(np.pi / 4), 0.0]  # 90 deg about y: gimbal lock
+    with pytest.raises(nm.SimulationError, match="kelvin_a_b"):
+        sim._core.derivative(0.0, y2)
+    np.testing.assert_array_equal(sim._core.derivative(0.0, y1, jacobian=True), reference)
+
+
+def test_contact_states_without_moving_bodies():
+    """A contact between a prescribed root and a body welded to it: no
+    velocities, one hysteresis state. Far above its loading branch the
+    state relaxes at the contact rate; the Jacobian says so (it once
+    returned all zeros), and the integrations with either Jacobian agree."""
+    b = nm.ModelBuilder()
+    b.add_body("root", parent="world", joint="prescribed", mass=1.0, inertia=(0.01, 0.01, 0.01))
+    b.add_body("w", parent="root", joint="fixed", mass=1.0, inertia=(0.01, 0.01, 0.01), pos=(0.0, 0.0, 0.1))
+    b.add_contact("c", "root", "w", point1=(0.0, 0.0, 0.05), normal1=(0.0, 0.0, 1.0), point2=(0.0, 0.0, -0.06),
+                  curve=Curve.linear(1e5))
+    model = b.build()
+    assert (model.nq, model.nv, model.nz) == (0, 0, 1)
+    y = model.initial_state()
+    y[-1] = 5000.0  # N, far above F_L(1 cm) = 1000 N
+    finals = []
+    for jac in ("tangent", "dq"):
+        sim = nm.Simulation(model, jacobian=jac, rtol=1e-8, atol=1e-8)
+        sim.set_state(y, t=0.0)
+        if jac == "tangent":
+            J = sim._core.derivative(0.0, y, jacobian=True)
+            np.testing.assert_allclose(J, difference_jacobian(sim, 0.0, y, 0, 0), rtol=1e-6)
+            assert J[0, 0] < 0
+        sim.run(2e-4, t_out=[0.0, 2e-4])
+        finals.append(sim.state[-1])
+    assert abs(finals[0] - finals[1]) < 1e-4 * finals[1]
