@@ -726,6 +726,36 @@ static PyObject *Simulation_evaluate(SimulationObject *self, PyObject *args) {
   return out;
 }
 
+/* A state-sized array from o (what: its name in messages); new reference or NULL. */
+static PyArrayObject *state_sized(const nm_model *m, PyObject *o, const char *what) {
+  PyArrayObject *a = (PyArrayObject *)PyArray_FROMANY(o, NPY_DOUBLE, 1, 1, NPY_ARRAY_CARRAY | NPY_ARRAY_FORCECAST);
+  if (a && PyArray_SIZE(a) != m->nstate) {
+    PyErr_Format(PyExc_ValueError, "%s: expected %d values, got %zd", what, m->nstate, (Py_ssize_t)PyArray_SIZE(a));
+    Py_DECREF(a);
+    return NULL;
+  }
+  return a;
+}
+
+/* The simulation's time and state, kept while a call evaluates elsewhere. */
+typedef struct {
+  double t;
+  double *state;
+} kept_state;
+
+static int keep_state(const nm_model *m, const nm_data *d, kept_state *k) {
+  k->t = d->t;
+  k->state = (double *)malloc(sizeof(double) * (size_t)(m->nstate ? m->nstate : 1));
+  if (k->state) memcpy(k->state, d->state, sizeof(double) * (size_t)m->nstate);
+  return k->state != NULL;
+}
+
+static void restore_state(const nm_model *m, nm_data *d, kept_state *k) {
+  memcpy(d->state, k->state, sizeof(double) * (size_t)m->nstate);
+  d->t = k->t;
+  free(k->state);
+}
+
 /* State derivative f(t, y), or with jacobian=True the element-tangent
  * Jacobian df/dy (nm_jacobian), at a given state; the simulation's own
  * state is left as it was. */
@@ -737,32 +767,21 @@ static PyObject *Simulation_derivative(SimulationObject *self, PyObject *args, P
   if (!PyArg_ParseTupleAndKeywords(args, kwds, "dO|p", kwlist, &t, &so, &want_jac)) return NULL;
   if (!sim_ready(self)) return NULL;
   const nm_model *m = self->model->m;
-  PyArrayObject *s = (PyArrayObject *)PyArray_FROMANY(so, NPY_DOUBLE, 1, 1, NPY_ARRAY_CARRAY | NPY_ARRAY_FORCECAST);
+  PyArrayObject *s = state_sized(m, so, "state");
   if (!s) return NULL;
-  if (PyArray_SIZE(s) != m->nstate) {
-    PyErr_Format(PyExc_ValueError, "state: expected %d values, got %zd", m->nstate, (Py_ssize_t)PyArray_SIZE(s));
-    Py_DECREF(s);
-    return NULL;
-  }
   npy_intp n = m->nstate, dims[2] = {n, n};
   PyObject *out = want_jac ? PyArray_SimpleNew(2, dims, NPY_DOUBLE) : PyArray_SimpleNew(1, &n, NPY_DOUBLE);
-  double *saved = (double *)malloc(sizeof(double) * (size_t)(n ? n : 1));
-  if (!out || !saved) {
+  kept_state kept;
+  if (!out || !keep_state(m, self->d, &kept)) {
     Py_XDECREF(out);
     Py_DECREF(s);
-    free(saved);
     return PyErr_NoMemory();
   }
-  nm_data *d = self->d;
-  double t0 = d->t;
-  memcpy(saved, d->state, sizeof(double) * (size_t)n);
   nm_error err = {NM_OK, ""};
   double *y = (double *)PyArray_DATA(s), *o = (double *)PyArray_DATA((PyArrayObject *)out);
   /* the C Jacobian is column-major: fill the transpose, then swap the array's axes */
-  nm_status st = want_jac ? nm_jacobian(m, d, t, y, o, (int)n, &err) : nm_rhs(m, d, t, y, o, &err);
-  memcpy(d->state, saved, sizeof(double) * (size_t)n);
-  d->t = t0;
-  free(saved);
+  nm_status st = want_jac ? nm_jacobian(m, self->d, t, y, o, (int)n, &err) : nm_rhs(m, self->d, t, y, o, &err);
+  restore_state(m, self->d, &kept);
   Py_DECREF(s);
   if (st) {
     Py_DECREF(out);
@@ -791,34 +810,24 @@ static PyObject *Simulation_newton_solve(SimulationObject *self, PyObject *args)
     return NULL;
   }
   const nm_model *m = self->model->m;
-  PyArrayObject *s = (PyArrayObject *)PyArray_FROMANY(so, NPY_DOUBLE, 1, 1, NPY_ARRAY_CARRAY | NPY_ARRAY_FORCECAST);
-  PyArrayObject *b = s ? (PyArrayObject *)PyArray_FROMANY(bo, NPY_DOUBLE, 1, 1, NPY_ARRAY_CARRAY | NPY_ARRAY_FORCECAST)
-                       : NULL;
-  if (!s || !b || PyArray_SIZE(s) != m->nstate || PyArray_SIZE(b) != m->nstate) {
-    if (s && b) PyErr_Format(PyExc_ValueError, "state and b: expected %d values each", m->nstate);
+  PyArrayObject *s = state_sized(m, so, "state"), *b = s ? state_sized(m, bo, "b") : NULL;
+  if (!b) {
     Py_XDECREF(s);
-    Py_XDECREF(b);
     return NULL;
   }
   npy_intp n = m->nstate;
   PyObject *out = PyArray_SimpleNew(1, &n, NPY_DOUBLE);
-  double *saved = (double *)malloc(sizeof(double) * (size_t)(n ? n : 1));
-  if (!out || !saved) {
+  kept_state kept;
+  if (!out || !keep_state(m, self->d, &kept)) {
     Py_XDECREF(out);
     Py_DECREF(s);
     Py_DECREF(b);
-    free(saved);
     return PyErr_NoMemory();
   }
-  nm_data *d = self->d;
-  double t0 = d->t;
-  memcpy(saved, d->state, sizeof(double) * (size_t)n);
   nm_error err = {NM_OK, ""};
-  nm_status st = nm_newton_solve(m, d, t, (double *)PyArray_DATA(s), gamma, (nm_linear_solver)ls,
+  nm_status st = nm_newton_solve(m, self->d, t, (double *)PyArray_DATA(s), gamma, (nm_linear_solver)ls,
                                  (double *)PyArray_DATA(b), (double *)PyArray_DATA((PyArrayObject *)out), &err);
-  memcpy(d->state, saved, sizeof(double) * (size_t)n);
-  d->t = t0;
-  free(saved);
+  restore_state(m, self->d, &kept);
   Py_DECREF(s);
   Py_DECREF(b);
   if (st) {

@@ -49,6 +49,19 @@ def worst_column_error(A, B):
     return max(err[j] / scale[j] if scale[j] > 0 else err[j] for j in range(A.shape[1]))
 
 
+def assert_tangent_exact(sim, model, y, t=0.0):
+    """Every coordinate and velocity block of the tangent Jacobian equals the
+    difference quotients to 1e-6 in each column; returns the quotients."""
+    J = sim._core.derivative(t, y, jacobian=True)
+    Jd = difference_jacobian(sim, t, y, model.nq, model.nv)
+    parts = blocks(model)
+    for rn in ("q", "v"):
+        for cn in ("q", "v"):
+            err = worst_column_error(J[parts[rn], parts[cn]], Jd[parts[rn], parts[cn]])
+            assert err < 1e-6, f"block d{rn}dot/d{cn}: relative error {err:.2e} in a column"
+    return Jd
+
+
 def chain_builder(rest_lengths=None, kelvin_offsets=None):
     """Fixed base -> free -> spherical -> revolute chain with Kelvin
     elements and springs through sliding points; rest lengths and Kelvin
@@ -104,14 +117,8 @@ def test_tangent_is_exact_where_nothing_is_loaded():
     sim = nm.Simulation(model)
     loads = sim._core.evaluate(0.0, y)
     assert np.abs(loads["bforce"]).max() < 1e-9  # truly unloaded
-    J = sim._core.derivative(0.0, y, jacobian=True)
-    Jd = difference_jacobian(sim, 0.0, y, model.nq, model.nv)
-    parts = blocks(model)
-    for rn in ("q", "v"):
-        for cn in ("q", "v"):
-            err = worst_column_error(J[parts[rn], parts[cn]], Jd[parts[rn], parts[cn]])
-            assert err < 1e-6, f"block d{rn}dot/d{cn}: relative error {err:.2e} in a column"
-    assert np.linalg.norm(Jd[parts["v"], parts["q"]]) > 1e3  # the stiffness block is there to compare
+    Jd = assert_tangent_exact(sim, model, y)
+    assert np.linalg.norm(Jd[blocks(model)["v"], blocks(model)["q"]]) > 1e3  # the stiffness block is there
 
 
 @pytest.fixture(scope="module")
@@ -253,14 +260,7 @@ def test_tangent_is_exact_for_loads_reaching_two_roots():
     model = two_roots_model()
     sim = nm.Simulation(model)
     sim._core.set_relaxation(30.0)
-    y = model.initial_state()
-    J = sim._core.derivative(0.0, y, jacobian=True)
-    Jd = difference_jacobian(sim, 0.0, y, model.nq, model.nv)
-    parts = blocks(model)
-    for rn in ("q", "v"):
-        for cn in ("q", "v"):
-            err = worst_column_error(J[parts[rn], parts[cn]], Jd[parts[rn], parts[cn]])
-            assert err < 1e-6, f"block d{rn}dot/d{cn}: relative error {err:.2e} in a column"
+    assert_tangent_exact(sim, model, model.initial_state())
 
 
 def test_jacobian_after_a_failed_evaluation():

@@ -133,3 +133,27 @@ def test_record_arrays_keep_their_owner_alive():
     with pytest.raises(ValueError):
         arr[0, 0, 0] = 1.0
     del junk
+
+
+@needs_proc
+def test_repeated_jacobians_and_newton_solves_do_not_grow_memory():
+    """The test hooks of the tangent Jacobian and the Newton solvers (a
+    SUNDIALS context, a 151 x 151 matrix and a solver per call: a leak would
+    add about 45 MB), failing calls included, free what they allocate."""
+    model = nm.load_model("vanderhorst2002_ligamentous")
+    sim = nm.Simulation(model, motion=PULSE)
+    y = model.initial_state()
+    b = np.ones_like(y)
+
+    def body(i):
+        J = sim._core.derivative(0.01, y, jacobian=True)
+        x = sim._core.newton_solve(0.01, y, 1e-4, b, i % 2)
+        assert J.shape == (len(y), len(y)) and np.all(np.isfinite(x))
+        with pytest.raises(ValueError, match="b: expected"):
+            sim._core.newton_solve(0.01, y, 1e-4, b[:-1], 0)
+        bad = y.copy()
+        bad[0] = np.nan
+        with pytest.raises(nm.SimulationError):
+            sim._core.derivative(0.01, bad, jacobian=True)
+
+    assert growth_over_loop(body) < MAX_GROWTH
