@@ -145,6 +145,7 @@ typedef struct {
   double *body_quat;           /* nbody x 4, reference orientation in parent (w,x,y,z) */
   double *body_axis;           /* nbody x 3, unit axis of revolute/translational joints */
   double *body_spatial;        /* nbody x 36, spatial inertia about the origin, body axes (derived) */
+  int *body_free_motion;       /* 1 if a joint coordinate moves the body (its own or an ancestor's; derived) */
   int *body_qadr, *body_nq;    /* into q */
   int *body_vadr, *body_nv;    /* into v */
 

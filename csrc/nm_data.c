@@ -337,8 +337,7 @@ nm_status nm_data_set_relaxation(nm_data *d, double rate, nm_error *err) {
  * -rate I w (world inertia about the CG) on every moving body. */
 static void relaxation_loads(const nm_model *m, nm_data *d) {
   for (int b = 0; b < m->size.nbody; b++) {
-    int jt = m->body_joint[b];
-    if (jt == NM_JOINT_FIXED || jt == NM_JOINT_PRESCRIBED) continue;
+    if (!m->body_free_motion[b]) continue; /* prescribed or welded to the world or a prescribed body */
     const double *R = d->xmat + 9 * b, *w = d->xangvel + 3 * b;
     double cg[3], v[3], f[3], wl[3], Iw[3], mom[3], r[3], rxf[3], *out = d->bapplied + 6 * b;
     nm_mulmv3(r, R, m->body_com + 3 * b);

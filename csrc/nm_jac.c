@@ -280,6 +280,8 @@ static double *col(double *J, int ld, int j) { return J + (size_t)j * ld; }
 nm_status nm_jacobian(const nm_model *m, nm_data *d, double t, const double *y, double *J, int ld,
                       nm_error *err) {
   int n = m->nstate, nq = m->nq, nv = m->nv, nb = m->size.nbody;
+  if (!nm_all_finite(y, n))
+    return nm_fail(err, NM_ERR_SOLVER, "Jacobian: state is not finite at t = %.6g s", t);
   /* CVODE asks for the Jacobian where it has just evaluated f: reuse that */
   int fresh = d->eval_t == t && memcmp(d->eval_state, y, sizeof(double) * (size_t)n) == 0;
   d->t = t;

@@ -51,6 +51,7 @@ static void model_layout(nm_model *m, nm_arena *a) {
   TAKE(body_quat, double, 4 * s->nbody);
   TAKE(body_axis, double, 3 * s->nbody);
   TAKE(body_spatial, double, 36 * s->nbody);
+  TAKE(body_free_motion, int, s->nbody);
   TAKE(body_qadr, int, s->nbody);
   TAKE(body_nq, int, s->nbody);
   TAKE(body_vadr, int, s->nbody);
@@ -251,6 +252,11 @@ static nm_status check_bodies(nm_model *m, nm_error *err) {
       nm_scl3(ax, ax, 1.0 / an);
     }
     nm_spatial_inertia(m->body_spatial + 36 * i, m->body_mass[i], m->body_com + 3 * i, m->body_inertia + 9 * i);
+    {
+      int p = m->body_parent[i]; /* moved by a joint coordinate (its own or an ancestor's) */
+      m->body_free_motion[i] = jt != NM_JOINT_PRESCRIBED &&
+                               (joint_nv[jt] > 0 || (p >= 0 && m->body_free_motion[p]));
+    }
     m->body_qadr[i] = nq;
     m->body_nq[i] = joint_nq[jt];
     m->body_vadr[i] = nv;

@@ -766,6 +766,7 @@ static PyObject *Simulation_derivative(SimulationObject *self, PyObject *args, P
   int want_jac = 0;
   if (!PyArg_ParseTupleAndKeywords(args, kwds, "dO|p", kwlist, &t, &so, &want_jac)) return NULL;
   if (!sim_ready(self)) return NULL;
+  if (!isfinite(t)) return PyErr_Format(PyExc_ValueError, "time %g s is not finite", t);
   const nm_model *m = self->model->m;
   PyArrayObject *s = state_sized(m, so, "state");
   if (!s) return NULL;
@@ -805,6 +806,8 @@ static PyObject *Simulation_newton_solve(SimulationObject *self, PyObject *args)
   int ls;
   if (!PyArg_ParseTuple(args, "dOdOi", &t, &so, &gamma, &bo, &ls)) return NULL;
   if (!sim_ready(self)) return NULL;
+  if (!isfinite(t) || !isfinite(gamma))
+    return PyErr_Format(PyExc_ValueError, "time %g s and gamma %g must be finite", t, gamma);
   if (ls != NM_LS_BLOCK && ls != NM_LS_DENSE) {
     PyErr_Format(PyExc_ValueError, "unknown linear solver code %d", ls);
     return NULL;

@@ -256,6 +256,7 @@ nm_status nm_newton_solve(const nm_model *m, nm_data *d, double t, const double 
   solver_ctx c = {m, d, {NM_OK, ""}, ""};
   int n = m->nstate;
   nm_status st = NM_OK;
+  if (n == 0) return nm_fail(err, NM_ERR_INPUT, "Newton solve: the model has no states");
   SUNContext ctx = make_context(&c);
   if (!ctx) return nm_fail(err, NM_ERR_MEMORY, "Newton solve: could not create a SUNDIALS context");
   N_Vector yv = N_VNew_Serial(n, ctx), bv = yv ? N_VClone(yv) : NULL, xv = yv ? N_VClone(yv) : NULL;

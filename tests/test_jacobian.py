@@ -303,3 +303,33 @@ def test_contact_states_without_moving_bodies():
         sim.run(2e-4, t_out=[0.0, 2e-4])
         finals.append(sim.state[-1])
     assert abs(finals[0] - finals[1]) < 1e-4 * finals[1]
+
+
+def test_relaxation_damping_of_a_welded_body():
+    """Relaxation damping acts on every body a joint coordinate moves, a
+    body welded to a free one included, so it is exactly -rate v in the
+    accelerations and the tangent holds it (the damping once skipped welded
+    bodies, whose mass the tangent's -rate v counted)."""
+    b = nm.ModelBuilder()
+    b.add_body("a", parent="world", joint="free", mass=0.5, inertia=(1e-3, 2e-3, 1.5e-3), pos=(0.0, 0.0, 0.05))
+    b.add_body("weld", parent="a", joint="fixed", mass=2.0, inertia=(4e-3, 3e-3, 5e-3), com=(0.01, 0.02, 0.0),
+               pos=(0.03, 0.0, 0.0))
+    b.add_body("c", parent="weld", joint="spherical", mass=0.3, inertia=(4e-4, 3e-4, 5e-4), pos=(0.0, 0.0, 0.04))
+    b.add_line("spring", [("weld", (0.01, 0.0, 0.0)), ("c", (0.0, 0.01, 0.0))], curve=Curve.linear(4e4),
+               damping=30.0, tension_only=False)
+    model = b.build()
+    sim = nm.Simulation(model)
+    sim._core.set_relaxation(50.0)
+    assert_tangent_exact(sim, model, model.initial_state())
+
+
+def test_hooks_reject_non_finite_input(neck_mid_impact):
+    model, sim, t, y = neck_mid_impact
+    with pytest.raises(ValueError, match="not finite"):
+        sim._core.derivative(float("nan"), y, jacobian=True)
+    bad = y.copy()
+    bad[model.nq] = np.inf
+    with pytest.raises(nm.SimulationError, match="state is not finite"):
+        sim._core.derivative(t, bad, jacobian=True)
+    with pytest.raises(ValueError, match="must be finite"):
+        sim._core.newton_solve(t, y, float("inf"), y, 0)
