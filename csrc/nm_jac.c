@@ -3,7 +3,8 @@
  * Why: CVODE's difference-quotient Jacobian costs one model evaluation per
  * state (151 for the neck), and the neck's kinks (contacts closing,
  * ligaments going slack) make CVODE ask for hundreds of them per impact.
- * This one costs about one evaluation.
+ * This one costs about nine (measured on the neck; the evaluation it needs
+ * is usually the one CVODE has just made, which it reuses).
  *
  * Every element load is a sum over "directions": a scalar deformation s
  * (a line's length, a contact's penetration, one Kelvin coordinate) whose

@@ -232,7 +232,6 @@ typedef struct {
   double *S;          /* nv x nv: the reduced matrix, then its LU */
   int *spiv;          /* nv */
   double *dz;         /* nz: diagonal of A_zz */
-  double *tq;         /* nq: work */
   const double *A;    /* the matrix of the last setup (CVODE keeps it unchanged until the next): */
   double a, b;        /* its entries are a A_ij + b (i == j) */
   int last_flag;
@@ -393,7 +392,7 @@ SUNLinearSolver nm_block_solver(N_Vector y, SUNMatrix A, SUNContext ctx, const n
   size_t nlu = 0;
   for (int i = 0; i < m->size.nbody; i++)
     if (m->body_nq[i] > 0) nblock++, nlu += (size_t)m->body_nq[i] * m->body_nq[i];
-  size_t nd = nlu + (size_t)nq * nv + (size_t)nv * nz + (size_t)nv * nq + (size_t)nv * nv + nz + nq;
+  size_t nd = nlu + (size_t)nq * nv + (size_t)nv * nz + (size_t)nv * nq + (size_t)nv * nv + nz;
   size_t ni = 4 * (size_t)nblock + nq + nv;
   c->buffer = calloc(1, sizeof(double) * (nd + 1) + sizeof(int) * (ni + 1));
   if (!c->buffer) {
@@ -407,7 +406,6 @@ SUNLinearSolver nm_block_solver(N_Vector y, SUNMatrix A, SUNContext ctx, const n
   c->Cq = p, p += (size_t)nv * nq;
   c->S = p, p += (size_t)nv * nv;
   c->dz = p, p += nz;
-  c->tq = p, p += nq;
   int *ip = (int *)((double *)c->buffer + nd + 1);
   c->badr = ip, ip += nblock;
   c->bn = ip, ip += nblock;
