@@ -169,6 +169,18 @@ static N_Vector make_atol(const nm_model *m, const nm_options *opt, N_Vector y) 
 
 /* ----------------------------------------------------------- CVODE */
 
+/* The Newton matrix (*A) and linear solver of the CVODE integrators: the
+ * block solver with the tangent Jacobian keeps a J + b I (no dense passes
+ * per setup), otherwise a dense matrix; NULL if out of memory. */
+static SUNLinearSolver newton_system(const nm_model *m, nm_jacobian_kind jac, nm_linear_solver ls, N_Vector y,
+                                     SUNContext ctx, SUNMatrix *A) {
+  int n = m->nstate;
+  *A = jac == NM_JAC_TANGENT && ls == NM_LS_BLOCK ? nm_newton_matrix(n, ctx) : NULL;
+  if (!*A) *A = SUNDenseMatrix(n, n, ctx);
+  if (!*A) return NULL;
+  return ls == NM_LS_DENSE ? nm_dense_solver(y, *A, ctx) : nm_block_solver(y, *A, ctx, m);
+}
+
 static nm_status run_cvode(const nm_model *m, nm_data *d, const nm_options *opt, nm_record *r, double t_end,
                            int k0, int k1, nm_error *err) {
   solver_ctx c = {m, d, {NM_OK, ""}, ""};
@@ -178,12 +190,8 @@ static nm_status run_cvode(const nm_model *m, nm_data *d, const nm_options *opt,
   if (!ctx) return nm_fail(err, NM_ERR_MEMORY, "CVODE: could not create a SUNDIALS context");
   N_Vector y = N_VNew_Serial(n, ctx);
   N_Vector atol = y ? make_atol(m, opt, y) : NULL;
-  /* the block solver with the tangent Jacobian keeps a J + b I (no dense passes per setup) */
-  SUNMatrix A = opt->jacobian == NM_JAC_TANGENT && opt->linear_solver == NM_LS_BLOCK ? nm_newton_matrix(n, ctx) : NULL;
-  if (!A) A = SUNDenseMatrix(n, n, ctx);
-  SUNLinearSolver LS = !y || !A                           ? NULL
-                       : opt->linear_solver == NM_LS_DENSE ? nm_dense_solver(y, A, ctx)
-                                                           : nm_block_solver(y, A, ctx, m);
+  SUNMatrix A = NULL;
+  SUNLinearSolver LS = y ? newton_system(m, opt->jacobian, opt->linear_solver, y, ctx, &A) : NULL;
   void *mem = CVodeCreate(opt->method == NM_INT_CVODE_ADAMS ? CV_ADAMS : CV_BDF, ctx);
   if (!y || !atol || !A || !LS || !mem) {
     st = nm_fail(err, NM_ERR_MEMORY, "CVODE: out of memory");
@@ -260,9 +268,8 @@ nm_status nm_newton_solve(const nm_model *m, nm_data *d, double t, const double 
   SUNContext ctx = make_context(&c);
   if (!ctx) return nm_fail(err, NM_ERR_MEMORY, "Newton solve: could not create a SUNDIALS context");
   N_Vector yv = N_VNew_Serial(n, ctx), bv = yv ? N_VClone(yv) : NULL, xv = yv ? N_VClone(yv) : NULL;
-  SUNMatrix A = ls == NM_LS_BLOCK ? nm_newton_matrix(n, ctx) : NULL;
-  if (!A) A = SUNDenseMatrix(n, n, ctx);
-  SUNLinearSolver S = !yv || !A ? NULL : ls == NM_LS_DENSE ? nm_dense_solver(yv, A, ctx) : nm_block_solver(yv, A, ctx, m);
+  SUNMatrix A = NULL;
+  SUNLinearSolver S = yv ? newton_system(m, NM_JAC_TANGENT, ls, yv, ctx, &A) : NULL;
   if (!yv || !bv || !xv || !A || !S) {
     st = nm_fail(err, NM_ERR_MEMORY, "Newton solve: out of memory");
     goto done;
