@@ -234,12 +234,14 @@ def model_variant(s_free_um=STANDARD_S_FREE_UM, source="vanderhorst2002"):
     return build_from_document(doc, str(path)).build()
 
 
-def frontal(model=None, activation=1.0, reflex_delay=muscles.REFLEX_DELAY, **kwargs):
+def frontal(model=None, activation=1.0, reflex_delay=muscles.REFLEX_DELAY, initial="reference", **kwargs):
     """The 15 g frontal run with the thesis's standard muscles (B2 active,
-    A2 passive with ``activation=0``); see :func:`neckmodel.scenarios.nbdl_frontal`."""
+    A2 passive with ``activation=0``), started as the thesis did, in the
+    reference posture with the pre-stress out of balance (``initial``, see
+    :data:`neckmodel.scenarios.INITIAL`); see :func:`neckmodel.scenarios.nbdl_frontal`."""
     from .scenarios import nbdl_frontal
     model = model_variant() if model is None else model
-    return nbdl_frontal(model, activation=activation, reflex_delay=reflex_delay, **kwargs)
+    return nbdl_frontal(model, activation=activation, reflex_delay=reflex_delay, initial=initial, **kwargs)
 
 
 #: Table 4.3: case -> (s_free um, activation level, reflex delay s), and the thesis's max head angle deg / time ms
@@ -296,19 +298,24 @@ LATERAL_RESPONSES = {
 }
 
 
-def lateral(model=None, activation=1.0, reflex_delay=muscles.REFLEX_DELAY, t_end=0.3, gravity=False, **solver):
+def lateral(model=None, activation=1.0, reflex_delay=muscles.REFLEX_DELAY, t_end=0.3, gravity=False,
+            initial="reference", **solver):
     """The 7 g lateral run on a constructed T1 pulse
     (:func:`neckmodel.pulses.nbdl_lateral_t1`; no volunteer time histories
     were found), with the thesis's standard muscles; muscles activate at the
-    trigger (0.5 g, 62 ms) plus ``reflex_delay`` (thesis: t_act 87 ms)."""
-    from .scenarios import solver_settings
+    trigger (0.5 g, 62 ms) plus ``reflex_delay`` (thesis: t_act 87 ms).
+    Started as the thesis did unless ``initial`` says otherwise
+    (:data:`neckmodel.scenarios.INITIAL`)."""
+    from .scenarios import check_initial, solver_settings, start
     from .simulation import Simulation
+    check_initial(initial)
     model = model_variant() if model is None else model
     motion = pulses.nbdl_lateral_t1()
     sim = Simulation(model, motion=motion, gravity=(0.0, 0.0, -9.81 if gravity else 0.0),
                      **solver_settings(**solver))
     onset = muscles.reflex_onset(motion, reflex_delay=reflex_delay, channel="y")
     muscles.apply_activation(sim, activation, onset)
+    start(sim, initial)
     res = sim.run(t_end, n_out=int(round(t_end / 1e-3)) + 1)
     res.onset = onset
     return res

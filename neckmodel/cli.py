@@ -21,7 +21,8 @@ SCENARIOS = ("nbdl_frontal", "demo")
 TITLES = {
     "nbdl_frontal": "NBDL 15 g frontal volunteer test, T1 driven by the mean measured T1 motion; head-neck "
                     "model of van der Horst (2002) chapter 2 with 68 muscle pairs, passive and active "
-                    "(100 % from t_act = trigger 0.5 g + 25 ms reflex)",
+                    "(100 % from t_act = trigger 0.5 g + 25 ms reflex), started at rest in static "
+                    "equilibrium under the muscles' pre-stress",
     "demo": "15 g, 100 ms half-sine frontal pulse at T1 (demonstration chain, not the thesis model)",
 }
 

@@ -434,6 +434,129 @@ def solve_static(model, loads, levels, gravity=GRAVITY, tol=1e-10, acc_tol=1e-6,
     return StaticSolution(model, loads, np.array(done_levels), np.array(states), outputs, np.array(iters))
 
 
+def _tangent_columns(model):
+    """For each velocity index j: (body index, its joint type, qadr, vadr)."""
+    cols = []
+    for i, joint in enumerate(model.spec["body_joint"]):
+        qa, va, nv = int(model._qadr[i]), int(model._vadr[i]), int(model._nv[i])
+        cols += [(int(joint), qa, va, j) for j in range(va, va + nv)]
+    return cols
+
+
+def _tangent_step_one(q, column, step):
+    """q moved by ``step`` along one tangent coordinate (_tangent_step for a
+    single nonzero entry, touching only its own joint's coordinates)."""
+    joint, qa, va, j = column
+    q = q.copy()
+    k = j - va
+    if joint == 0 and k < 3:
+        q[qa + k] += step
+    elif joint in (0, 1):
+        r0 = qa + 3 if joint == 0 else qa
+        w = np.zeros(3)
+        w[k - 3 if joint == 0 else k] = step
+        q[r0:r0 + 4] = _rotate(q[r0:r0 + 4], w)
+    else:
+        q[qa] += step
+    return q
+
+
+def equilibrium_state(sim, t=None, acc_tol=1e-6, tol=1e-10, max_iter=400, fd_step=1e-7):
+    """The state at rest in static equilibrium under a simulation's inputs.
+
+    The posture in which the element loads balance the inputs of ``sim`` at
+    time ``t``: the prescribed motion's pose, the muscles' activation
+    (e.g. their pre-stress before an onset), gravity and applied loads, with
+    every velocity zero. Found by pseudo-transient continuation (as in
+    :func:`solve_static`) from the simulation's current coordinates. The
+    contacts come out on their loading branch, each hysteresis state at its
+    force. Why: a model started away from equilibrium (the thesis's neck in
+    its reference posture is pulled by the muscles' pre-stress, 143 N in
+    all) rings before the impact has begun: the vertebrae at kilohertz, the
+    head by a few degrees at about 1.5 Hz.
+
+    Parameters
+    ----------
+    sim : Simulation
+    t : float, optional
+        s; default the simulation's time.
+    acc_tol : float
+        Largest residual acceleration accepted, m/s^2 and rad/s^2.
+    tol : float
+        A step below this (m, rad) with the residual under ``1e3 acc_tol``
+        also ends the iteration (a neutral zone, where the posture is not
+        unique).
+    max_iter : int
+        Pseudo-time steps before giving up.
+    fd_step : float
+        Finite-difference step of the Jacobian, m or rad.
+
+    Returns
+    -------
+    state : ndarray
+        ``[q, 0, z]``.
+    residual : float
+        The largest residual acceleration left.
+
+    Raises
+    ------
+    QuasiStaticError
+        No equilibrium found (the message gives the residual and the body
+        where it is largest).
+    """
+    model = sim.model
+    nq, nv = model.nq, model.nv
+    t = sim.time if t is None else float(t)
+    state = sim.state
+    state[nq:nq + nv] = 0.0
+    state[nq + nv:] = LOADING_BRANCH
+    columns = _tangent_columns(model)
+
+    def residual(q):
+        state[:nq] = q
+        return sim._core.derivative(t, state)[nq:nq + nv]
+
+    def jacobian(q, r):
+        J = np.empty((nv, nv))
+        for j, column in enumerate(columns):
+            J[:, j] = (residual(_tangent_step_one(q, column, fd_step)) - r) / fd_step
+        return J
+
+    q = state[:nq].copy()
+    r = residual(q)
+    if np.abs(r).max() >= acc_tol:
+        J = jacobian(q, r)
+        ds = 1.0 / (1e-3 * max(np.abs(np.diag(J)).max(), 1.0))
+        norm = np.linalg.norm(r)
+        for _ in range(max_iter):
+            dx = np.linalg.solve(np.eye(nv) / ds - J, r)
+            step = np.abs(dx).max()
+            if step > 0.05:  # more than 50 mm or 0.05 rad in one go: cut back
+                dx *= 0.05 / step
+            trial = _tangent_step(model, q, dx)
+            rt = residual(trial)
+            if not np.all(np.isfinite(rt)):
+                ds /= 10
+                continue
+            new = np.linalg.norm(rt)
+            ds *= min(10.0, max(0.1, norm / max(new, 1e-300)))  # switched evolution relaxation
+            fast = new < 0.2 * norm
+            q, r, norm = trial, rt, new
+            if np.abs(r).max() < acc_tol or (step < tol and np.abs(r).max() < 1e3 * acc_tol):
+                break
+            if not fast:  # keep the Jacobian while the residual falls fast
+                J = jacobian(q, r)
+        else:
+            worst = int(np.argmax(np.abs(r)))
+            body = next(model.body_names[i] for i in range(len(model.body_names))
+                        if model._vadr[i] <= worst < model._vadr[i] + model._nv[i])
+            raise QuasiStaticError(f"no equilibrium found at t = {t:g} s after {max_iter} steps: residual "
+                                   f"acceleration {np.abs(r).max():.3g} (m/s^2 or rad/s^2) at body '{body}'")
+    state[:nq] = q
+    state[nq + nv:] = sim.evaluate(state, t=t)["contact"][:, 2]  # at the force: on the loading branch
+    return state, float(np.abs(r).max())
+
+
 def _load_arrays(model, loads, scale):
     bodies = np.array([model.body_index(ld.body) for ld in loads], np.intc)
     frames = np.array([-1 if ld.frame is None else model.body_index(ld.frame) for ld in loads], np.intc)

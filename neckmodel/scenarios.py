@@ -39,8 +39,30 @@ def solver_settings(**solver):
     return settings
 
 
+#: how a scenario starts: at rest in static equilibrium under its inputs at t = 0
+#: ("equilibrium"), or in the model's reference posture as the thesis did
+#: ("reference": the muscles' pre-stress is then out of balance, 143 N on the
+#: default model, and the neck rings before the impact; thesis 4.3)
+INITIAL = ("equilibrium", "reference")
+
+
+def check_initial(initial):
+    """ValueError unless ``initial`` is one of :data:`INITIAL`."""
+    if initial not in INITIAL:
+        raise ValueError(f"initial must be one of {INITIAL}, got {initial!r}")
+
+
+def start(sim, initial):
+    """Start ``sim`` as ``initial`` says (one of :data:`INITIAL`) at its time."""
+    check_initial(initial)
+    if initial == "equilibrium":
+        sim.set_equilibrium()
+    return sim
+
+
 def nbdl_frontal(model=None, t_end=0.3, gravity=False, activation=0.0, onset=None,
-                 reflex_delay=muscles.REFLEX_DELAY, threshold=muscles.TRIGGER_THRESHOLD, **solver):
+                 reflex_delay=muscles.REFLEX_DELAY, threshold=muscles.TRIGGER_THRESHOLD, initial="equilibrium",
+                 **solver):
     """The NBDL 15 g frontal volunteer test on the neck model.
 
     T1 is driven by the volunteers' mean horizontal T1 acceleration and mean
@@ -66,6 +88,10 @@ def nbdl_frontal(model=None, t_end=0.3, gravity=False, activation=0.0, onset=Non
         Activation time, s; default trigger + ``reflex_delay``.
     reflex_delay, threshold : float
         s and m/s^2 (defaults 25 ms, 0.5 g).
+    initial : {"equilibrium", "reference"}
+        Start at rest in static equilibrium under the muscles' pre-stress
+        (and gravity, if on) with T1 at its initial pose, or in the model's
+        reference posture as the thesis did (see :data:`INITIAL`).
     **solver
         Integrator settings (see :class:`~neckmodel.Simulation`); default
         ``DEFAULT_SOLVER``.
@@ -75,6 +101,7 @@ def nbdl_frontal(model=None, t_end=0.3, gravity=False, activation=0.0, onset=Non
     Results
         With ``res.onset``, the activation time used (s).
     """
+    check_initial(initial)
     model = load_model() if model is None else model
     settings = solver_settings(**solver)
     motion = pulses.nbdl_frontal_t1()
@@ -85,6 +112,7 @@ def nbdl_frontal(model=None, t_end=0.3, gravity=False, activation=0.0, onset=Non
         muscles.apply_activation(sim, activation, onset)
     elif activation:
         raise ValueError("nbdl_frontal: the model has no muscles to activate")
+    start(sim, initial)
     res = sim.run(t_end, n_out=int(round(t_end / 1e-3)) + 1)
     res.onset = onset
     return res

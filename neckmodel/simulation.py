@@ -387,6 +387,39 @@ class Simulation:
         """Set the state ``[q, v, z]`` (and optionally the time)."""
         self._core.set_state(self.time if t is None else float(t), np.asarray(state, dtype=float))
 
+    def set_equilibrium(self, t=None, **options):
+        """Put the simulation at rest in its static equilibrium at time ``t``.
+
+        The posture in which the elements balance the simulation's own inputs
+        at ``t`` (the prescribed motion's pose, the muscles' activation,
+        gravity, applied loads), all velocities zero and the contacts on
+        their loading branch; see
+        :func:`neckmodel.quasistatic.equilibrium_state` for the method and
+        ``options``. Use it to start an impact from rest: the thesis's neck in
+        its reference posture is not in equilibrium (the muscles' pre-stress).
+
+        Parameters
+        ----------
+        t : float, optional
+            s; default the simulation's time.
+
+        Returns
+        -------
+        Simulation
+            ``self``; ``self.equilibrium_residual`` is the largest residual
+            acceleration left (m/s^2, rad/s^2).
+
+        Raises
+        ------
+        neckmodel.quasistatic.QuasiStaticError
+            No equilibrium found.
+        """
+        from .quasistatic import equilibrium_state  # it builds on this module
+        t = self.time if t is None else float(t)
+        state, self.equilibrium_residual = equilibrium_state(self, t=t, **options)
+        self.set_state(state, t=t)
+        return self
+
     def run(self, t_end, t_out=None, n_out=None):
         """Integrate from the current time to ``t_end``.
 

@@ -1,0 +1,118 @@
+"""Starting at rest in static equilibrium (Simulation.set_equilibrium,
+quasistatic.equilibrium_state, the scenarios' ``initial``): an analytic
+equilibrium, the neck under its muscles' pre-stress, and what starting out
+of equilibrium does to a run with no input at all."""
+import numpy as np
+import pytest
+
+import neckmodel as nm
+from neckmodel import muscles, pulses, quasistatic, responses
+
+G = 9.81
+
+
+def hanging_body(k=800.0, k_rot=2.0, mass=0.5, com=(0.0, 0.0, 0.0)):
+    """A body on a linear 6-DOF spring below a fixed ground body."""
+    b = nm.ModelBuilder()
+    b.add_body("ground", parent="world", joint="fixed", mass=1.0, inertia=[1.0] * 3)
+    b.add_body("body", parent="ground", joint="free", mass=mass, inertia=[2e-3, 3e-3, 4e-3], com=com)
+    lin, rot = nm.Curve.linear(k), nm.Curve.linear(k_rot)
+    b.add_kelvin("spring", "ground", "body", curves=[lin, lin, lin, rot, rot, rot], damping=[1.0] * 6)
+    return b.build()
+
+
+def test_hanging_spring_analytic():
+    """A mass on a linear spring under gravity rests at z = -m g / k; with
+    its centre of mass off the axis the rotational spring takes m g x_c:
+    ry = -m g x_c / k_rot to first order (solved exactly below)."""
+    model = hanging_body()
+    sim = nm.Simulation(model, gravity=(0, 0, -G)).set_equilibrium()
+    q = sim.state[model.qslice("body")]
+    # the residual acceleration left (below acc_tol = 1e-6 m/s^2) is k/m times the position error
+    assert q[2] == pytest.approx(-0.5 * G / 800.0, abs=1e-6 * 0.5 / 800.0)
+    np.testing.assert_allclose(q[[0, 1]], 0.0, atol=1e-12)
+    np.testing.assert_allclose(sim.state[model.nq:], 0.0, atol=0.0)  # at rest
+    assert sim.equilibrium_residual < 1e-6
+
+    xc, k_rot = 0.05, 2.0
+    model = hanging_body(com=(xc, 0.0, 0.0), k_rot=k_rot)
+    sim = nm.Simulation(model, gravity=(0, 0, -G)).set_equilibrium()
+    angle = nm.rotations.matrix_to_bryant(nm.rotations.quat_to_matrix(sim.state[model.qslice("body")][3:7])[None])[0]
+    # gravity's moment about the spring's origin m g xc cos(ry) (pitching the com down, ry > 0 about +y
+    # lowers a com on +x) balances k_rot ry
+    ry = angle[1]
+    assert k_rot * ry == pytest.approx(0.5 * G * xc * np.cos(ry), rel=1e-6)
+    assert 0.11 < ry < 0.13  # about m g x_c / k_rot = 0.123
+
+
+def test_neck_equilibrium_under_pre_stress():
+    """The thesis's neck in its reference posture is pulled by its muscles'
+    pre-stress (hundreds of rad/s^2 on the vertebrae); at the equilibrium
+    every acceleration and hysteresis rate vanishes, the contacts sit on
+    their loading branch, and the posture is the one solve_static finds."""
+    model = nm.load_model()
+    sim = nm.Simulation(model, motion=pulses.nbdl_frontal_t1())
+    reference = model.initial_state()
+    assert np.abs(sim._core.derivative(0.0, reference)).max() > 100.0
+    sim.set_equilibrium(t=0.0)
+    state = sim.state
+    deriv = sim._core.derivative(0.0, state)
+    assert np.abs(deriv[model.nq:model.nq + model.nv]).max() < 1e-6
+    assert np.abs(deriv[model.nq + model.nv:]).max() < 1e-3  # N/s: each h sits at its force
+    np.testing.assert_array_equal(state[model.nq:model.nq + model.nv], 0.0)
+    out = sim.evaluate(state, t=0.0)
+    np.testing.assert_allclose(out["contact"][:, 3], out["contact"][:, 2])
+    static = quasistatic.solve_static(model, [], [0.0], gravity=(0.0, 0.0, 0.0))
+    np.testing.assert_allclose(state[:model.nq], static.states[0][:model.nq], atol=1e-8)
+    # the pre-stress flexes the vertebrae by degrees while the head keeps its angle to T1
+    moved = sim.evaluate(state, t=0.0)
+    rest = sim.evaluate(reference, t=0.0)
+    c1, t1 = model.body_index("C1"), model.body_index("T1")
+    rel = rest["xmat"][t1].T @ rest["xmat"][c1]
+    now = moved["xmat"][t1].T @ moved["xmat"][c1]
+    turn = np.degrees(np.arccos(np.clip((np.trace(rel.T @ now) - 1) / 2, -1, 1)))
+    assert 1.0 < turn < 10.0
+
+
+def test_starting_out_of_equilibrium_rings_without_any_input():
+    """With no motion at all, the neck started in its reference posture
+    moves (its pre-stress is out of balance); started from equilibrium it
+    stays at rest."""
+    model = nm.load_model()
+    runs = {}
+    for initial in ("reference", "equilibrium"):
+        sim = nm.Simulation(model, **nm.scenarios.solver_settings())
+        nm.scenarios.start(sim, initial)
+        res = sim.run(0.1, n_out=101)
+        runs[initial] = np.degrees(responses.relative_rotation(res, "T1", "C0")[:, 1])
+    swing = np.abs(runs["reference"] - runs["reference"][0]).max()
+    still = np.abs(runs["equilibrium"] - runs["equilibrium"][0]).max()
+    assert swing > 0.5  # degrees of head rotation from nothing
+    assert still < 1e-4
+
+
+def test_scenario_initial_option():
+    """nbdl_frontal starts from equilibrium by default, from the reference
+    posture when asked; chapter 4 keeps the thesis's start; a bad name is
+    refused before anything runs."""
+    model = nm.load_model()
+    eq = nm.scenarios.nbdl_frontal(model, t_end=0.01, rtol=1e-4, atol=1e-4)
+    ref = nm.scenarios.nbdl_frontal(model, t_end=0.01, rtol=1e-4, atol=1e-4, initial="reference")
+    head_eq, head_ref = (r.body("C0", "pos_x")[0] for r in (eq, ref))
+    assert head_eq - head_ref == pytest.approx(7e-3, abs=2e-3)  # the pre-stress pulls the head 7 mm forward
+    with pytest.raises(ValueError, match="initial must be one of"):
+        nm.scenarios.nbdl_frontal(model, t_end=0.01, initial="rest")
+    import inspect
+
+    from neckmodel import chapter4
+    assert inspect.signature(chapter4.frontal).parameters["initial"].default == "reference"
+    assert inspect.signature(chapter4.lateral).parameters["initial"].default == "reference"
+
+
+def test_no_equilibrium_is_an_error_naming_the_body():
+    """A free body under gravity has no rest posture: a clear error."""
+    b = nm.ModelBuilder()
+    b.add_body("stone", parent="world", joint="free", mass=1.0, inertia=[1e-3] * 3)
+    sim = nm.Simulation(b.build(), gravity=(0, 0, -G))
+    with pytest.raises(quasistatic.QuasiStaticError, match="no equilibrium found at t = 0 s.*'stone'"):
+        sim.set_equilibrium(max_iter=30)
