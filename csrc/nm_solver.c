@@ -67,6 +67,7 @@ typedef struct {
   nm_data *d;
   nm_error rhs_err;
   char sun_msg[NM_MSG_LEN];
+  int have_jac; /* linsys_cb: the Newton matrix holds a Jacobian */
 } solver_ctx;
 
 static int rhs_cb(sunrealtype t, N_Vector y, N_Vector ydot, void *user) {
@@ -92,6 +93,31 @@ static int jac_cb(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *use
   if (st == NM_OK) return 0;
   c->rhs_err = e;
   return st == NM_ERR_SOLVER ? 1 : -1;
+}
+
+/* The Newton matrix I - gamma J for the block solver with the tangent
+ * Jacobian J kept inside the matrix itself: given this function CVODE
+ * keeps no saved copy of J, so reusing it (jok) costs no 151 x 151 copy
+ * per setup, only two scalars (nm_newton_matrix); a new J when CVODE asks
+ * for one (after a failed Newton iteration, or 50 steps on). */
+static int linsys_cb(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix A, sunbooleantype jok, sunbooleantype *jcur,
+                     sunrealtype gamma, void *user, N_Vector t1, N_Vector t2, N_Vector t3) {
+  (void)fy, (void)t1, (void)t2, (void)t3;
+  solver_ctx *c = (solver_ctx *)user;
+  double *J = nm_newton_matrix_jacobian(A); /* A = J until scaled below */
+  *jcur = SUNFALSE;
+  if (!jok || !c->have_jac) {
+    nm_error e;
+    nm_status st = nm_jacobian(c->m, c->d, t, N_VGetArrayPointer(y), J, c->m->nstate, &e);
+    c->have_jac = st == NM_OK;
+    if (st != NM_OK) {
+      c->rhs_err = e;
+      return st == NM_ERR_SOLVER ? 1 : -1;
+    }
+    *jcur = SUNTRUE;
+  }
+  SUNMatScaleAddI(-gamma, A);
+  return 0;
 }
 
 #if SUNDIALS_VERSION_MAJOR >= 7
@@ -215,7 +241,8 @@ static nm_status run_cvode(const nm_model *m, nm_data *d, const nm_options *opt,
   memcpy(N_VGetArrayPointer(y), d->state, sizeof(double) * (size_t)n);
   if ((flag = CVodeInit(mem, rhs_cb, d->t, y)) || (flag = CVodeSVtolerances(mem, opt->rtol, atol)) ||
       (flag = CVodeSetUserData(mem, &c)) || (flag = CVodeSetLinearSolver(mem, LS, A)) ||
-      (opt->jacobian == NM_JAC_TANGENT && (flag = CVodeSetJacFn(mem, jac_cb))) ||
+      (opt->jacobian == NM_JAC_TANGENT && (flag = SUNMatGetID(A) == SUNMATRIX_CUSTOM ? CVodeSetLinSysFn(mem, linsys_cb)
+                                                                                  : CVodeSetJacFn(mem, jac_cb))) ||
       /* BDF stability limit detection: the neck's lightly damped vertebral
        * modes sit near the imaginary axis, where BDF orders 3-5 are unstable;
        * without it some tolerances took 8x the steps (docs/benchmarks.md) */
