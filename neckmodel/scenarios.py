@@ -3,6 +3,8 @@
 Each scenario builds the inputs of one experiment, runs it and returns
 :class:`~neckmodel.Results`.
 """
+import weakref
+
 from . import muscles, pulses
 from .modelfile import load_model
 from .simulation import Simulation
@@ -52,11 +54,37 @@ def check_initial(initial):
         raise ValueError(f"initial must be one of {INITIAL}, got {initial!r}")
 
 
-def start(sim, initial):
-    """Start ``sim`` as ``initial`` says (one of :data:`INITIAL`) at its time."""
+#: equilibria found by :func:`start`, per model (models are immutable):
+#: {inputs: state}; a sweep over what happens after the start (activation
+#: level, onset, tolerances) solves its equilibrium once
+_EQUILIBRIA = weakref.WeakKeyDictionary()
+
+
+def start(sim, initial, inputs=None):
+    """Start ``sim`` as ``initial`` says (one of :data:`INITIAL`) at its time.
+
+    Parameters
+    ----------
+    sim : Simulation
+    initial : str
+    inputs : hashable, optional
+        Everything that sets the simulation's inputs at its start (the
+        caller knows them: e.g. the scenario, gravity and each muscle's
+        initial neural input). Given, an equilibrium found before for the
+        same model and inputs is reused instead of solved again.
+    """
     check_initial(initial)
-    if initial == "equilibrium":
+    if initial != "equilibrium":
+        return sim
+    known = _EQUILIBRIA.setdefault(sim.model, {}) if inputs is not None else {}
+    key = (inputs, sim.time)
+    if key in known:
+        sim.set_state(known[key], t=sim.time)
+        sim.equilibrium_residual = None  # reused: see the run that solved it
+    else:
         sim.set_equilibrium()
+        if inputs is not None:
+            known[key] = sim.state
     return sim
 
 
@@ -112,7 +140,9 @@ def nbdl_frontal(model=None, t_end=0.3, gravity=False, activation=0.0, onset=Non
         muscles.apply_activation(sim, activation, onset)
     elif activation:
         raise ValueError("nbdl_frontal: the model has no muscles to activate")
-    start(sim, initial)
+    # the start depends on the model, gravity and the muscles' input before their onset only
+    start(sim, initial, inputs=("nbdl_frontal", bool(gravity),
+                                tuple(sorted((n, v[0]) for n, v in sim.activation.items()))))
     res = sim.run(t_end, n_out=int(round(t_end / 1e-3)) + 1)
     res.onset = onset
     return res

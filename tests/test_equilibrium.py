@@ -116,3 +116,28 @@ def test_no_equilibrium_is_an_error_naming_the_body():
     sim = nm.Simulation(b.build(), gravity=(0, 0, -G))
     with pytest.raises(quasistatic.QuasiStaticError, match="no equilibrium found at t = 0 s.*'stone'"):
         sim.set_equilibrium(max_iter=30)
+
+
+def test_scenario_reuses_an_equilibrium_only_for_the_same_inputs():
+    """nbdl_frontal solves the start once per model and initial inputs: a
+    second run (other activation after the onset) reuses it and matches a
+    run that solves it afresh; another initial neural input or gravity is
+    not served the old state."""
+    model = nm.load_model()
+    cache = nm.scenarios._EQUILIBRIA
+    cache.pop(model, None)
+    first = nm.scenarios.nbdl_frontal(model, t_end=0.005, activation=0.0)
+    assert len(cache[model]) == 1
+    again = nm.scenarios.nbdl_frontal(model, t_end=0.005, activation=1.0)
+    assert len(cache[model]) == 1
+    cache.pop(model)
+    fresh = nm.scenarios.nbdl_frontal(model, t_end=0.005, activation=1.0)
+    np.testing.assert_array_equal(again.body("C1", "pos_x"), fresh.body("C1", "pos_x"))
+    np.testing.assert_array_equal(first.body("C1", "pos_x")[0], fresh.body("C1", "pos_x")[0])
+    toned = nm.scenarios.nbdl_frontal(model, t_end=0.005,
+                                      activation={"flexor": {"level": 1.0, "initial": 0.2},
+                                                  "extensor": {"level": 1.0, "initial": 0.035}})
+    assert len(cache[model]) == 2
+    assert toned.body("C0", "pos_x")[0] != fresh.body("C0", "pos_x")[0]
+    nm.scenarios.nbdl_frontal(model, t_end=0.005, gravity=True, initial="reference")
+    assert len(cache[model]) == 2  # the reference start solves nothing
