@@ -177,6 +177,14 @@ typedef struct {
   int *line_adr, *line_npoint; /* into the path point arrays */
   int *linept_body;            /* nlinepoint */
   double *linept_pos;          /* nlinepoint x 3, in the body frame */
+  /* the path points grouped by body (derived by nm_model_compile, for
+   * the kinematics pass): point p sits in slot linept_slot[p], body b's
+   * points fill slots [body_linept[b], body_linept[b + 1]), and
+   * linept_local holds their body-frame coordinates by slot, all x, then
+   * all y, then all z */
+  int *linept_slot;            /* nlinepoint */
+  int *body_linept;            /* nbody + 1 */
+  double *linept_local;        /* 3 x nlinepoint */
   int *line_curve;             /* curve index or -1 */
   double *line_damping;        /* N s/m */
   double *line_rest;           /* rest length, m; < 0 before compile = initial length */
@@ -301,9 +309,14 @@ typedef struct {
   double *line_out;            /* nline x NM_LINE_NFIELD */
   double *contact_out;         /* ncontact x NM_CONTACT_NFIELD */
   double *z, *zdot;            /* element states (view into state) and their derivatives */
-  double *linept_xpos;         /* nlinepoint x 3, world path points */
-  double *linept_xvel;         /* nlinepoint x 3, their velocities (workspace) */
-  double *linept_dir;          /* nlinepoint x 3, unit vector to the next point (workspace) */
+  /* path points by slot (nm_model's linept_slot), each 3 x nlinepoint:
+   * all x, all y, all z; filled by the kinematics pass of nm_line_loads */
+  double *linept_arm;          /* world offset from the body origin, m */
+  double *linept_x;            /* world position, m */
+  double *linept_v;            /* world velocity, m/s */
+  double *linept_f;            /* force the line elements put on the point, N */
+  double *linept_dir;          /* nlinepoint x 3 in path order: unit vector to the next point (workspace) */
+  double *linept_xpos;         /* nlinepoint x 3 in path order: world points (nm_line_points fills it) */
 
   /* tree algorithm workspace (body frame spatial quantities) */
   double *ws;                  /* see nm_tree.c */
@@ -410,6 +423,10 @@ void nm_motion_eval(const nm_motion *mo, double t, double val[6], double vel[6],
  * or an acceleration is not finite. */
 nm_status nm_forward(const nm_model *m, nm_data *d, nm_error *err);
 void nm_field_eval(const nm_field *f, double t, double g[3]);
+
+/* World line path points of the last evaluation, in path order, into
+ * d->linept_xpos (for outputs). */
+void nm_line_points(const nm_model *m, nm_data *d);
 
 /* state derivative for integrators: ydot = f(t, y). */
 nm_status nm_rhs(const nm_model *m, nm_data *d, double t, const double *y,

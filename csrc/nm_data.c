@@ -26,9 +26,12 @@ static void data_layout(const nm_model *m, nm_data *d, nm_arena *a) {
   TAKE(line_out, NM_LINE_NFIELD * m->size.nline);
   TAKE(contact_out, NM_CONTACT_NFIELD * m->size.ncontact);
   TAKE(zdot, m->nz);
-  TAKE(linept_xpos, 3 * m->size.nlinepoint);
-  TAKE(linept_xvel, 3 * m->size.nlinepoint);
+  TAKE(linept_arm, 3 * m->size.nlinepoint);
+  TAKE(linept_x, 3 * m->size.nlinepoint);
+  TAKE(linept_v, 3 * m->size.nlinepoint);
+  TAKE(linept_f, 3 * m->size.nlinepoint);
   TAKE(linept_dir, 3 * m->size.nlinepoint);
+  TAKE(linept_xpos, 3 * m->size.nlinepoint);
   TAKE(ws, NM_WS_PER_BODY * nb);
   TAKE(excitation, 3 * m->size.nline);
   TAKE(bapplied, 6 * nb);

@@ -74,6 +74,9 @@ static void model_layout(nm_model *m, nm_arena *a) {
   TAKE(line_npoint, int, s->nline);
   TAKE(linept_body, int, s->nlinepoint);
   TAKE(linept_pos, double, 3 * s->nlinepoint);
+  TAKE(linept_slot, int, s->nlinepoint);
+  TAKE(body_linept, int, s->nbody + 1);
+  TAKE(linept_local, double, 3 * s->nlinepoint);
   TAKE(line_curve, int, s->nline);
   TAKE(line_damping, double, s->nline);
   TAKE(line_rest, double, s->nline);
@@ -475,6 +478,25 @@ static nm_status resolve_rest_lengths(nm_model *m, nm_error *err) {
   return st;
 }
 
+/* Group the path points by body (a counting sort, in path order within a
+ * body) so that the kinematics pass transforms each body's points with
+ * its pose loaded once, in a loop the compiler can vectorize. */
+static void group_line_points(nm_model *m) {
+  int n = m->size.nlinepoint, nb = m->size.nbody;
+  for (int b = 0; b <= nb; b++) m->body_linept[b] = 0;
+  for (int p = 0; p < n; p++) m->body_linept[m->linept_body[p] + 1]++;
+  for (int b = 0; b < nb; b++) m->body_linept[b + 1] += m->body_linept[b];
+  for (int b = 0; b < nb; b++) { /* fill each body's slots in path order */
+    int s = m->body_linept[b];
+    for (int p = 0; p < n; p++)
+      if (m->linept_body[p] == b) {
+        m->linept_slot[p] = s;
+        for (int k = 0; k < 3; k++) m->linept_local[k * n + s] = m->linept_pos[3 * p + k];
+        s++;
+      }
+  }
+}
+
 /* Names are unique within each family (messages and results go by name). */
 static nm_status check_unique(nm_error *err, const char *what, const char *names, int n) {
   for (int i = 0; i < n; i++) {
@@ -495,5 +517,6 @@ nm_status nm_model_compile(nm_model *m, nm_error *err) {
       (st = check_curves(m, err)) || (st = check_kelvins(m, err)) || (st = check_lines(m, err)) ||
       (st = check_contacts(m, err)))
     return st;
+  group_line_points(m);
   return resolve_rest_lengths(m, err);
 }

@@ -712,6 +712,7 @@ static PyObject *Simulation_evaluate(SimulationObject *self, PyObject *args) {
   PyObject *out = NULL;
   if (st == NM_OK) {
     int nb = m->size.nbody;
+    nm_line_points(m, d);
     out = Py_BuildValue("{s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N,s:N}", "qacc", array_copy(d->qacc, m->nv),
                         "zdot", array_copy(d->zdot, m->nz), "contact",
                         array_copy(d->contact_out, NM_CONTACT_NFIELD * m->size.ncontact),

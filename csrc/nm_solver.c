@@ -221,7 +221,7 @@ static SUNLinearSolver newton_system(const nm_model *m, nm_jacobian_kind jac, nm
 
 static nm_status run_cvode(const nm_model *m, nm_data *d, const nm_options *opt, nm_record *r, double t_end,
                            int k0, int k1, nm_error *err) {
-  solver_ctx c = {m, d, {NM_OK, ""}, ""};
+  solver_ctx c = {m, d, {NM_OK, ""}, "", 0};
   int n = m->nstate, flag = 0;
   nm_status st = NM_OK;
   SUNContext ctx = make_context(&c);
@@ -301,7 +301,7 @@ done:
  * (for tests of the solvers). */
 nm_status nm_newton_solve(const nm_model *m, nm_data *d, double t, const double *y, double gamma,
                           nm_linear_solver ls, const double *b, double *x, nm_error *err) {
-  solver_ctx c = {m, d, {NM_OK, ""}, ""};
+  solver_ctx c = {m, d, {NM_OK, ""}, "", 0};
   int n = m->nstate;
   nm_status st = NM_OK;
   if (n == 0) return nm_fail(err, NM_ERR_INPUT, "Newton solve: the model has no states");
@@ -347,7 +347,7 @@ done:
 
 static nm_status run_arkode(const nm_model *m, nm_data *d, const nm_options *opt, nm_record *r, double t_end,
                             int k0, int k1, nm_error *err) {
-  solver_ctx c = {m, d, {NM_OK, ""}, ""};
+  solver_ctx c = {m, d, {NM_OK, ""}, "", 0};
   int n = m->nstate, flag = 0;
   nm_status st = NM_OK;
   SUNContext ctx = make_context(&c);
