@@ -10,6 +10,7 @@
 #if defined(__linux__) && !defined(_GNU_SOURCE)
 #define _GNU_SOURCE /* RTLD_DEFAULT */
 #endif
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #if defined(__unix__) || defined(__APPLE__)
@@ -240,6 +241,61 @@ typedef struct {
 
 #define BLOCK(S) ((block_content *)(S)->content)
 
+/* b <- A^-1 b with A's LU factors and pivots from dgetrf (column-major,
+ * leading dimension ld): LAPACK's dgetrs for one right-hand side, written
+ * out because for the neck's 7 x 7 joint blocks and 48 x 48 reduced matrix
+ * the library call's overhead was several times the arithmetic. */
+static void lu_solve(int n, const double *lu, int ld, const int *piv, double *restrict b) {
+  for (int i = 0; i < n; i++) { /* the row interchanges, in order */
+    int p = piv[i] - 1;
+    if (p != i) {
+      double t = b[i];
+      b[i] = b[p], b[p] = t;
+    }
+  }
+  for (int j = 0; j < n; j++) { /* L y = b, unit diagonal, column by column */
+    const double *restrict c = lu + (size_t)j * ld;
+    double bj = b[j];
+    for (int i = j + 1; i < n; i++) b[i] -= c[i] * bj;
+  }
+  for (int j = n - 1; j >= 0; j--) { /* U x = y */
+    const double *restrict c = lu + (size_t)j * ld;
+    double bj = b[j] /= c[j];
+    for (int i = 0; i < j; i++) b[i] -= c[i] * bj;
+  }
+}
+
+/* LU factors with partial pivoting in place (LAPACK's dgetf2: column-major,
+ * 1-based pivots); returns 0, or k > 0 if U(k, k) is exactly zero. For
+ * the small joint blocks, where the library call costs more than the
+ * arithmetic. */
+static int lu_factor(int n, double *a, int ld, int *piv) {
+  int info = 0;
+  for (int j = 0; j < n; j++) {
+    double *restrict cj = a + (size_t)j * ld;
+    int p = j;
+    for (int i = j + 1; i < n; i++)
+      if (fabs(cj[i]) > fabs(cj[p])) p = i;
+    piv[j] = p + 1;
+    if (cj[p] == 0) {
+      if (!info) info = j + 1;
+      continue;
+    }
+    if (p != j)
+      for (int k = 0; k < n; k++) {
+        double t = a[(size_t)k * ld + j];
+        a[(size_t)k * ld + j] = a[(size_t)k * ld + p], a[(size_t)k * ld + p] = t;
+      }
+    double inv = 1.0 / cj[j];
+    for (int i = j + 1; i < n; i++) cj[i] *= inv;
+    for (int k = j + 1; k < n; k++) { /* trailing update, column by column */
+      double *restrict ck = a + (size_t)k * ld, akj = ck[j];
+      for (int i = j + 1; i < n; i++) ck[i] -= cj[i] * akj;
+    }
+  }
+  return info;
+}
+
 /* The matrix A's structure used below: A_qv is block diagonal like A_qq
  * (a joint's coordinate rates depend on its own velocities only), so
  * X = A_qq^-1 A_qv is too, and the contact rows A_zq, A_zv are sparse (a
@@ -250,7 +306,7 @@ static int block_setup(SUNLinearSolver LS, SUNMatrix M) {
   const double *A = custom ? NEWTON(M)->J : SUNDenseMatrix_Data(M);
   double a = custom ? NEWTON(M)->a : 1.0, b = custom ? NEWTON(M)->b : 0.0;
   int n = c->n, nq = c->nq, nv = c->nv, nz = c->nz, info = 0, v0 = nq, z0 = nq + nv;
-  int ldq = nq > 0 ? nq : 1, ldv = nv > 0 ? nv : 1;
+  int ldv = nv > 0 ? nv : 1;
   c->A = A, c->a = a, c->b = b;
   /* A_qq blocks: LU; X blocks = A_qq^-1 A_qv */
   double *lu = c->blu;
@@ -260,8 +316,8 @@ static int block_setup(SUNLinearSolver LS, SUNMatrix M) {
       for (int i = 0; i < m; i++) lu[j * m + i] = a * A[(size_t)(a0 + j) * n + a0 + i] + (i == j ? b : 0.0);
     for (int j = w0; j < w0 + w; j++)
       for (int i = a0; i < a0 + m; i++) c->X[(size_t)j * nq + i] = a * A[(size_t)(v0 + j) * n + i];
-    dgetrf_(&m, &m, lu, &m, c->bpiv + a0, &info);
-    if (info == 0 && w > 0) dgetrs_("N", &m, &w, lu, &m, c->bpiv + a0, c->X + (size_t)w0 * nq + a0, &ldq, &info);
+    info = lu_factor(m, lu, m, c->bpiv + a0);
+    for (int j = w0; j < w0 + w && info == 0; j++) lu_solve(m, lu, m, c->bpiv + a0, c->X + (size_t)j * nq + a0);
     if (info) {
       c->last_flag = info;
       return info > 0 ? SUNLS_LUFACT_FAIL : SUNLS_PACKAGE_FAIL_UNREC;
@@ -315,22 +371,22 @@ static int block_solve(SUNLinearSolver LS, SUNMatrix M, N_Vector x, N_Vector bve
   block_content *c = BLOCK(LS);
   const double *A = c->A, *b = N_VGetArrayPointer(bvec);
   double *xd = N_VGetArrayPointer(x), one = 1.0, minus = -1.0;
-  int n = c->n, nq = c->nq, nv = c->nv, nz = c->nz, info = 0, inc = 1, v0 = nq, z0 = nq + nv;
-  int ldv = nv > 0 ? nv : 1, nrhs = 1;
+  int n = c->n, nq = c->nq, nv = c->nv, nz = c->nz, inc = 1, v0 = nq, z0 = nq + nv;
+  int ldv = nv > 0 ? nv : 1;
   if (xd != b) memcpy(xd, b, sizeof(double) * (size_t)n);
   double *xq = xd, *xv = xd + v0, *xz = xd + z0;
   /* t_q = A_qq^-1 b_q, block by block (kept in xq) */
   const double *lu = c->blu;
-  for (int k = 0; k < c->nblock && info == 0; k++) {
+  for (int k = 0; k < c->nblock; k++) {
     int a0 = c->badr[k], m = c->bn[k];
-    dgetrs_("N", &m, &nrhs, lu, &m, c->bpiv + a0, xq + a0, &m, &info);
+    lu_solve(m, lu, m, c->bpiv + a0, xq + a0);
     lu += m * m;
   }
   /* x_v = S^-1 (b_v - B b_z - Cq t_q) */
   if (nv > 0) {
     if (nz > 0) dgemv_("N", &nv, &nz, &minus, c->B, &ldv, xz, &inc, &one, xv, &inc);
     if (nq > 0) dgemv_("N", &nv, &nq, &minus, c->Cq, &ldv, xq, &inc, &one, xv, &inc);
-    if (info == 0) dgetrs_("N", &nv, &nrhs, c->S, &ldv, c->spiv, xv, &ldv, &info);
+    lu_solve(nv, c->S, ldv, c->spiv, xv);
   }
   /* x_q = t_q - X x_v, joint block by joint block */
   for (int k = 0; k < c->nblock; k++) {
@@ -345,8 +401,8 @@ static int block_solve(SUNLinearSolver LS, SUNMatrix M, N_Vector x, N_Vector bve
     if (nv > 0) dgemv_("N", &nz, &nv, &na, A + (size_t)v0 * n + z0, &n, xv, &inc, &one, xz, &inc);
     for (int e = 0; e < nz; e++) xz[e] /= c->dz[e];
   }
-  c->last_flag = info;
-  return info ? SUNLS_PACKAGE_FAIL_UNREC : 0;
+  c->last_flag = 0;
+  return 0;
 }
 
 static sunindextype block_last_flag(SUNLinearSolver S) { return BLOCK(S)->last_flag; }
