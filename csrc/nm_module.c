@@ -803,6 +803,47 @@ static PyObject *Simulation_derivative(SimulationObject *self, PyObject *args, P
   return out;
 }
 
+/* State derivatives f(t, y_k) of every row y_k of a (k, nstate) array in
+ * one call (finite differences and sweeps pay the call once); the
+ * simulation's own state is left as it was. */
+static PyObject *Simulation_derivatives(SimulationObject *self, PyObject *args) {
+  double t;
+  PyObject *so;
+  if (!PyArg_ParseTuple(args, "dO", &t, &so)) return NULL;
+  if (!sim_ready(self)) return NULL;
+  if (!isfinite(t)) return PyErr_Format(PyExc_ValueError, "time %g s is not finite", t);
+  const nm_model *m = self->model->m;
+  PyArrayObject *s = (PyArrayObject *)PyArray_FROMANY(so, NPY_DOUBLE, 2, 2, NPY_ARRAY_CARRAY | NPY_ARRAY_FORCECAST);
+  if (!s) return NULL;
+  if (PyArray_DIM(s, 1) != m->nstate) {
+    PyErr_Format(PyExc_ValueError, "states: expected rows of %d values, got %zd", m->nstate,
+                 (Py_ssize_t)PyArray_DIM(s, 1));
+    Py_DECREF(s);
+    return NULL;
+  }
+  npy_intp dims[2] = {PyArray_DIM(s, 0), m->nstate};
+  PyObject *out = PyArray_SimpleNew(2, dims, NPY_DOUBLE);
+  kept_state kept;
+  if (!out || !keep_state(m, self->d, &kept)) {
+    Py_XDECREF(out);
+    Py_DECREF(s);
+    return PyErr_NoMemory();
+  }
+  nm_error err = {NM_OK, ""};
+  nm_status st = NM_OK;
+  const double *y = (const double *)PyArray_DATA(s);
+  double *o = (double *)PyArray_DATA((PyArrayObject *)out);
+  for (npy_intp k = 0; k < dims[0] && st == NM_OK; k++)
+    st = nm_rhs(m, self->d, t, y + k * m->nstate, o + k * m->nstate, &err);
+  restore_state(m, self->d, &kept);
+  Py_DECREF(s);
+  if (st) {
+    Py_DECREF(out);
+    return raise_status(&err);
+  }
+  return out;
+}
+
 /* x of (I - gamma J) x = b, J the tangent Jacobian at (t, state), by the
  * CVODE integrators' linear solver (0 block, 1 dense): for tests. */
 static PyObject *Simulation_newton_solve(SimulationObject *self, PyObject *args) {
@@ -901,6 +942,8 @@ static PyMethodDef Simulation_methods[] = {
     {"evaluate", (PyCFunction)Simulation_evaluate, METH_VARARGS, "evaluate(t, state) -> dict"},
     {"newton_solve", (PyCFunction)Simulation_newton_solve, METH_VARARGS,
      "newton_solve(t, state, gamma, b, solver) -> x of (I - gamma J) x = b (tangent J; solver 0 block, 1 dense)"},
+    {"derivatives", (PyCFunction)Simulation_derivatives, METH_VARARGS,
+     "derivatives(t, states): f(t, y) of every row of a (k, nstate) array."},
     {"derivative", (PyCFunction)(void (*)(void))Simulation_derivative, METH_VARARGS | METH_KEYWORDS,
      "derivative(t, state, jacobian=False) -> f(t, y), or the element-tangent Jacobian df/dy (n x n)"},
     {NULL, NULL, 0, NULL}};

@@ -517,10 +517,10 @@ def equilibrium_state(sim, t=None, acc_tol=1e-6, tol=1e-10, max_iter=400, fd_ste
         return sim._core.derivative(t, state)[nq:nq + nv]
 
     def jacobian(q, r):
-        J = np.empty((nv, nv))
+        states = np.repeat(state[None, :], nv, axis=0)
         for j, column in enumerate(columns):
-            J[:, j] = (residual(_tangent_step_one(q, column, fd_step)) - r) / fd_step
-        return J
+            states[j, :nq] = _tangent_step_one(q, column, fd_step)
+        return (sim._core.derivatives(t, states)[:, nq:nq + nv] - r).T / fd_step
 
     q = state[:nq].copy()
     r = residual(q)

@@ -141,3 +141,21 @@ def test_scenario_reuses_an_equilibrium_only_for_the_same_inputs():
     assert toned.body("C0", "pos_x")[0] != fresh.body("C0", "pos_x")[0]
     nm.scenarios.nbdl_frontal(model, t_end=0.005, gravity=True, initial="reference")
     assert len(cache[model]) == 2  # the reference start solves nothing
+
+
+def test_batched_derivatives_match_single_ones():
+    """The core's derivatives(t, states) (the finite differences of the
+    equilibrium use it) gives each row's derivative exactly, leaves the
+    simulation's state alone and refuses rows of the wrong size."""
+    model = nm.load_model()
+    sim = nm.Simulation(model, motion=pulses.nbdl_frontal_t1())
+    rng = np.random.default_rng(3)
+    states = np.repeat(model.initial_state()[None, :], 4, axis=0)
+    states[:, model.nq:model.nq + model.nv] = rng.normal(scale=0.5, size=(4, model.nv))
+    before = sim.state
+    batch = sim._core.derivatives(0.05, states)
+    for row, y in zip(batch, states):
+        np.testing.assert_array_equal(row, sim._core.derivative(0.05, y))
+    np.testing.assert_array_equal(sim.state, before)
+    with pytest.raises(ValueError, match="expected rows of 151 values"):
+        sim._core.derivatives(0.0, states[:, :-1])
