@@ -67,14 +67,15 @@ static double muscle_tension(const nm_model *m, nm_data *d, int e, double len, d
     }
   }
   double F_pe = sigma * p[NM_MUS_PCSA];
-  double A = muscle_activation_memo(m, d, e);
-  /* active: force-length Gaussian and force-velocity (v > 0 lengthening) */
-  double lr = len / l_ref, vr = rate / (p[NM_MUS_VMAX] * l_ref), x = (lr - 1.0) / p[NM_MUS_SK];
-  double fL = exp(-x * x), fH;
-  if (vr <= -1.0) fH = 0.0;
-  else if (vr <= 0.0) fH = (1.0 + vr) / (1.0 - vr / p[NM_MUS_CESH]);
-  else fH = (1.0 + vr * p[NM_MUS_CEML] / p[NM_MUS_CESHL]) / (1.0 + vr / p[NM_MUS_CESHL]);
-  double F_ce = A * p[NM_MUS_STRESS] * p[NM_MUS_PCSA] * fH * fL;
+  double A = muscle_activation_memo(m, d, e), F_ce = 0.0;
+  if (A != 0) { /* active: force-length Gaussian and force-velocity (v > 0 lengthening) */
+    double lr = len / l_ref, vr = rate / (p[NM_MUS_VMAX] * l_ref), x = (lr - 1.0) / p[NM_MUS_SK];
+    double fL = exp(-x * x), fH;
+    if (vr <= -1.0) fH = 0.0;
+    else if (vr <= 0.0) fH = (1.0 + vr) / (1.0 - vr / p[NM_MUS_CESH]);
+    else fH = (1.0 + vr * p[NM_MUS_CEML] / p[NM_MUS_CESHL]) / (1.0 + vr / p[NM_MUS_CESHL]);
+    F_ce = A * p[NM_MUS_STRESS] * p[NM_MUS_PCSA] * fH * fL;
+  }
   out[LO_ACT] = A;
   out[LO_FCE] = F_ce;
   out[LO_FPE] = F_pe;
