@@ -524,7 +524,7 @@ def equilibrium_state(sim, t=None, acc_tol=1e-6, tol=1e-10, max_iter=400, fd_ste
 
     q = state[:nq].copy()
     r = residual(q)
-    if np.abs(r).max() >= acc_tol:
+    if nv and np.abs(r).max() >= acc_tol:
         J = jacobian(q, r)
         ds = 1.0 / (1e-3 * max(np.abs(np.diag(J)).max(), 1.0))
         norm = np.linalg.norm(r)
@@ -554,7 +554,7 @@ def equilibrium_state(sim, t=None, acc_tol=1e-6, tol=1e-10, max_iter=400, fd_ste
                                    f"acceleration {np.abs(r).max():.3g} (m/s^2 or rad/s^2) at body '{body}'")
     state[:nq] = q
     state[nq + nv:] = sim.evaluate(state, t=t)["contact"][:, 2]  # at the force: on the loading branch
-    return state, float(np.abs(r).max())
+    return state, float(np.abs(r).max()) if nv else 0.0
 
 
 def _load_arrays(model, loads, scale):

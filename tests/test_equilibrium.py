@@ -109,6 +109,14 @@ def test_scenario_initial_option():
     assert inspect.signature(chapter4.lateral).parameters["initial"].default == "reference"
 
 
+def test_a_model_without_free_coordinates_is_already_at_rest():
+    """Nothing to solve: the state stays, the residual is zero."""
+    b = nm.ModelBuilder()
+    b.add_body("ground", parent="world", joint="fixed", mass=1.0, inertia=[1.0] * 3)
+    sim = nm.Simulation(b.build(), gravity=(0, 0, -G)).set_equilibrium()
+    assert sim.equilibrium_residual == 0.0
+
+
 def test_no_equilibrium_is_an_error_naming_the_body():
     """A free body under gravity has no rest posture: a clear error."""
     b = nm.ModelBuilder()
