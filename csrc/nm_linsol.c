@@ -272,7 +272,7 @@ static void lu_solve(int n, const double *lu, int ld, const int *piv, double *re
 static int lu_factor(int n, double *a, int ld, int *piv) {
   int info = 0;
   for (int j = 0; j < n; j++) {
-    double *restrict cj = a + (size_t)j * ld;
+    double *cj = a + (size_t)j * ld; /* not restrict: the row swap below writes it through a */
     int p = j;
     for (int i = j + 1; i < n; i++)
       if (fabs(cj[i]) > fabs(cj[p])) p = i;
@@ -289,7 +289,7 @@ static int lu_factor(int n, double *a, int ld, int *piv) {
     double inv = 1.0 / cj[j];
     for (int i = j + 1; i < n; i++) cj[i] *= inv;
     for (int k = j + 1; k < n; k++) { /* trailing update, column by column */
-      double *restrict ck = a + (size_t)k * ld, akj = ck[j];
+      double *ck = a + (size_t)k * ld, akj = ck[j];
       for (int i = j + 1; i < n; i++) ck[i] -= cj[i] * akj;
     }
   }

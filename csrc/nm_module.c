@@ -813,8 +813,14 @@ static PyObject *Simulation_derivatives(SimulationObject *self, PyObject *args) 
   if (!sim_ready(self)) return NULL;
   if (!isfinite(t)) return PyErr_Format(PyExc_ValueError, "time %g s is not finite", t);
   const nm_model *m = self->model->m;
-  PyArrayObject *s = (PyArrayObject *)PyArray_FROMANY(so, NPY_DOUBLE, 2, 2, NPY_ARRAY_CARRAY | NPY_ARRAY_FORCECAST);
+  PyArrayObject *s = (PyArrayObject *)PyArray_FROMANY(so, NPY_DOUBLE, 0, 0, NPY_ARRAY_CARRAY | NPY_ARRAY_FORCECAST);
   if (!s) return NULL;
+  if (PyArray_NDIM(s) != 2) {
+    PyErr_Format(PyExc_ValueError, "states: expected a 2-D array (one state per row), got %d dimension(s)",
+                 PyArray_NDIM(s));
+    Py_DECREF(s);
+    return NULL;
+  }
   if (PyArray_DIM(s, 1) != m->nstate) {
     PyErr_Format(PyExc_ValueError, "states: expected rows of %d values, got %zd", m->nstate,
                  (Py_ssize_t)PyArray_DIM(s, 1));
@@ -833,13 +839,15 @@ static PyObject *Simulation_derivatives(SimulationObject *self, PyObject *args) 
   nm_status st = NM_OK;
   const double *y = (const double *)PyArray_DATA(s);
   double *o = (double *)PyArray_DATA((PyArrayObject *)out);
-  for (npy_intp k = 0; k < dims[0] && st == NM_OK; k++)
-    st = nm_rhs(m, self->d, t, y + k * m->nstate, o + k * m->nstate, &err);
+  npy_intp k = 0;
+  for (; k < dims[0] && st == NM_OK; k++) st = nm_rhs(m, self->d, t, y + k * m->nstate, o + k * m->nstate, &err);
   restore_state(m, self->d, &kept);
   Py_DECREF(s);
   if (st) {
     Py_DECREF(out);
-    return raise_status(&err);
+    nm_error row = err; /* which state failed */
+    snprintf(row.msg, sizeof row.msg, "states row %zd: %s", (Py_ssize_t)(k - 1), err.msg);
+    return raise_status(&row);
   }
   return out;
 }

@@ -317,11 +317,14 @@ nm_status nm_newton_solve(const nm_model *m, nm_data *d, double t, const double 
   memcpy(N_VGetArrayPointer(yv), y, sizeof(double) * (size_t)n);
   memcpy(N_VGetArrayPointer(bv), b, sizeof(double) * (size_t)n);
   SUNMatZero(A);
-  if (jac_cb(t, yv, NULL, A, &c, NULL, NULL, NULL)) {
+  sunbooleantype jcur = SUNFALSE;
+  int custom = SUNMatGetID(A) == SUNMATRIX_CUSTOM; /* the matrix CVODE fills through linsys_cb */
+  if (custom ? linsys_cb(t, yv, NULL, A, SUNFALSE, &jcur, gamma, &c, NULL, NULL, NULL)
+             : jac_cb(t, yv, NULL, A, &c, NULL, NULL, NULL)) {
     st = nm_fail(err, NM_ERR_SOLVER, "Newton solve: %s", c.rhs_err.msg);
     goto done;
   }
-  if (SUNMatScaleAddI(-gamma, A) || SUNLinSolInitialize(S) || SUNLinSolSetup(S, A) ||
+  if ((!custom && SUNMatScaleAddI(-gamma, A)) || SUNLinSolInitialize(S) || SUNLinSolSetup(S, A) ||
       SUNLinSolSolve(S, A, xv, bv, 0.0)) {
     st = nm_fail(err, NM_ERR_SOLVER, "Newton solve: the linear solver failed (flag %ld)", (long)SUNLinSolLastFlag(S));
     goto done;

@@ -23,7 +23,7 @@ import numpy as np
 
 from .modelfile import build_from_document, _read_document, model_path
 from .rotations import matrix_to_bryant, quat_to_matrix
-from .simulation import Load, Simulation
+from .simulation import Load, Simulation, SimulationError
 
 GRAVITY = (0.0, 0.0, -9.81)
 #: hysteresis state that keeps every contact on its loading branch, N
@@ -513,17 +513,29 @@ def equilibrium_state(sim, t=None, acc_tol=1e-6, tol=1e-10, max_iter=400, fd_ste
     columns = _tangent_columns(model)
 
     def residual(q):
+        """qacc at q; NaN where the model cannot be evaluated (a trial step
+        too far: the pseudo-time step is cut)."""
         state[:nq] = q
-        return sim._core.derivative(t, state)[nq:nq + nv]
+        try:
+            return sim._core.derivative(t, state)[nq:nq + nv]
+        except SimulationError:
+            return np.full(nv, np.nan)
 
     def jacobian(q, r):
         states = np.repeat(state[None, :], nv, axis=0)
         for j, column in enumerate(columns):
             states[j, :nq] = _tangent_step_one(q, column, fd_step)
-        return (sim._core.derivatives(t, states)[:, nq:nq + nv] - r).T / fd_step
+        try:
+            return (sim._core.derivatives(t, states)[:, nq:nq + nv] - r).T / fd_step
+        except SimulationError as exc:
+            raise QuasiStaticError(f"no equilibrium found at t = {t:g} s: the model failed beside a trial "
+                                   f"posture ({exc})") from None
 
     q = state[:nq].copy()
     r = residual(q)
+    if not np.all(np.isfinite(r)):
+        raise QuasiStaticError(f"no equilibrium found at t = {t:g} s: the model cannot be evaluated at the "
+                               "starting posture")
     if nv and np.abs(r).max() >= acc_tol:
         J = jacobian(q, r)
         ds = 1.0 / (1e-3 * max(np.abs(np.diag(J)).max(), 1.0))

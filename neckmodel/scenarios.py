@@ -14,9 +14,9 @@ from .simulation import Simulation
 #: hysteresis forces). Order 2 is A-stable; some of the neck's lightly damped
 #: vertebral modes above 5 kHz lie outside the stability wedges of orders
 #: 3-5, and at rtol 1e-4 order 2 took 1.5-1.7x fewer evaluations on the NBDL
-#: runs (see Simulation, max_order). Measured on the NBDL frontal run: the
-#: peak head angle moves by < 0.01 deg when both tolerances are tightened
-#: 10x (docs/benchmarks.md).
+#: runs (see Simulation, max_order). Measured on the NBDL frontal run from
+#: equilibrium: the peak head angle moves by at most 0.03 % (0.02 deg) when
+#: both tolerances are tightened 10x (docs/benchmarks.md, session 5).
 DEFAULT_SOLVER = dict(integrator="cvode_bdf", rtol=1e-4, atol=1e-4, max_order=2)
 
 
@@ -79,13 +79,21 @@ def start(sim, initial, inputs=None):
     known = _EQUILIBRIA.setdefault(sim.model, {}) if inputs is not None else {}
     key = (inputs, sim.time)
     if key in known:
-        sim.set_state(known[key], t=sim.time)
-        sim.equilibrium_residual = None  # reused: see the run that solved it
+        state, sim.equilibrium_residual = known[key]
+        sim.set_state(state, t=sim.time)
     else:
         sim.set_equilibrium()
         if inputs is not None:
-            known[key] = sim.state
+            known[key] = (sim.state, sim.equilibrium_residual)
     return sim
+
+
+def activation_at_start(sim):
+    """What sets each muscle's activation at the simulation's time, for
+    :func:`start`'s ``inputs``: its initial input, or its whole input
+    (initial, level, onset) once the onset has passed."""
+    t = sim.time
+    return tuple(sorted((name, u[0] if u[2] >= t else u) for name, u in sim.activation.items()))
 
 
 def nbdl_frontal(model=None, t_end=0.3, gravity=False, activation=0.0, onset=None,
@@ -140,9 +148,8 @@ def nbdl_frontal(model=None, t_end=0.3, gravity=False, activation=0.0, onset=Non
         muscles.apply_activation(sim, activation, onset)
     elif activation:
         raise ValueError("nbdl_frontal: the model has no muscles to activate")
-    # the start depends on the model, gravity and the muscles' input before their onset only
-    start(sim, initial, inputs=("nbdl_frontal", bool(gravity),
-                                tuple(sorted((n, v[0]) for n, v in sim.activation.items()))))
+    # the start depends on the model, gravity and the muscles' activation at t = 0 only (the pulse is fixed)
+    start(sim, initial, inputs=("nbdl_frontal", bool(gravity), activation_at_start(sim)))
     res = sim.run(t_end, n_out=int(round(t_end / 1e-3)) + 1)
     res.onset = onset
     return res

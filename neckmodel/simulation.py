@@ -387,6 +387,9 @@ class Simulation:
         """Set the state ``[q, v, z]`` (and optionally the time)."""
         self._core.set_state(self.time if t is None else float(t), np.asarray(state, dtype=float))
 
+    #: largest residual acceleration left by the last set_equilibrium (None before one)
+    equilibrium_residual = None
+
     def set_equilibrium(self, t=None, **options):
         """Put the simulation at rest in its static equilibrium at time ``t``.
 

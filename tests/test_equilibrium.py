@@ -149,6 +149,15 @@ def test_scenario_reuses_an_equilibrium_only_for_the_same_inputs():
     assert toned.body("C0", "pos_x")[0] != fresh.body("C0", "pos_x")[0]
     nm.scenarios.nbdl_frontal(model, t_end=0.005, gravity=True, initial="reference")
     assert len(cache[model]) == 2  # the reference start solves nothing
+    # an onset before the start: the muscles are already activating at t = 0, another equilibrium
+    braced = nm.scenarios.nbdl_frontal(model, t_end=0.005, activation=1.0, onset=-0.2)
+    assert len(cache[model]) == 3
+    sim = nm.Simulation(model, motion=pulses.nbdl_frontal_t1())
+    muscles.apply_activation(sim, 1.0, -0.2)
+    sim.set_equilibrium(t=0.0)
+    head_x = sim.evaluate(sim.state)["xpos"][model.body_index("C0"), 0]
+    np.testing.assert_allclose(braced.body("C0", "pos_x")[0], head_x, atol=1e-12)
+    assert abs(braced.body("C0", "pos_x")[0] - fresh.body("C0", "pos_x")[0]) > 1e-4
 
 
 def test_batched_derivatives_match_single_ones():
@@ -167,3 +176,9 @@ def test_batched_derivatives_match_single_ones():
     np.testing.assert_array_equal(sim.state, before)
     with pytest.raises(ValueError, match="expected rows of 151 values"):
         sim._core.derivatives(0.0, states[:, :-1])
+    with pytest.raises(ValueError, match="expected a 2-D array"):
+        sim._core.derivatives(0.0, states[0])
+    bad = states.copy()
+    bad[2, 0] = np.nan
+    with pytest.raises(nm.SimulationError, match="states row 2: state is not finite"):
+        sim._core.derivatives(0.0, bad)

@@ -199,13 +199,14 @@ def test_bad_linear_solver_name():
         nm.Simulation(nm.load_model("vanderhorst2002_ligamentous"), linear_solver="sparse")
 
 
-@pytest.mark.parametrize("gamma", [1e-5, 1e-3])
+@pytest.mark.parametrize("gamma", [1e-5, 1e-3, 1.0])
 def test_block_solver_solves_newton_systems_exactly(neck_mid_impact, gamma):
     """One Newton system (I - gamma J) x = b of the loaded, moving neck:
     the block elimination solves it to round-off (backward error), as one
     dense LU does, and both agree with numpy's solve of the assembled
     matrix as far as its conditioning (about 1e11 to 1e14, from the mix
-    of units) allows."""
+    of units) allows. At gamma = 1 the joint blocks' own LU has to pivot
+    (their quaternion-rate entries 0.5 gamma |w| exceed the diagonal)."""
     model, sim, t, y = neck_mid_impact
     rng = np.random.default_rng(7)
     b = rng.standard_normal(len(y)) * np.concatenate([np.full(model.nq + model.nv, 1.0),
