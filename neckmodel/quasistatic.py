@@ -356,36 +356,11 @@ def solve_static(model, loads, levels, gravity=GRAVITY, tol=1e-10, acc_tol=1e-6,
         return relaxing.state[:model.nq]
 
     def pseudo_transient(q0):
-        """Pseudo-transient continuation (Kelley and Keyes 1998): implicit
-        Euler steps of the flow dq/ds = qacc(q), whose rest points are the
-        equilibria, with the pseudo-time step growing as the residual falls
-        (switched evolution relaxation), so it ends as Newton's method. It
-        moves where Newton cannot: in a neutral zone the Jacobian is zero,
-        and at a kink it is one-sided."""
-        qv = q0.copy()
-        r = residual(qv)
-        J = jacobian(qv, r)
-        ds = 1.0 / (1e-3 * max(np.abs(np.diag(J)).max(), 1.0))
-        norm = np.linalg.norm(r)
-        for it in range(1, 10 * max_iter + 1):
-            if np.abs(r).max() < acc_tol:
-                return qv, it
-            dx = np.linalg.solve(np.eye(model.nv) / ds - J, r)
-            step = np.abs(dx).max()
-            if step > 0.05:
-                dx *= 0.05 / step
-            trial = _tangent_step(model, qv, dx)
-            rt = residual(trial)
-            if not np.all(np.isfinite(rt)):
-                ds /= 10
-                continue
-            new = np.linalg.norm(rt)
-            ds *= min(10.0, max(0.1, norm / max(new, 1e-300)))
-            qv, r, norm = trial, rt, new
-            J = jacobian(qv, r)
-            if step < tol and np.abs(r).max() < 1e3 * acc_tol:
-                return qv, it
-        return None, 10 * max_iter
+        """Pseudo-transient continuation (_pseudo_transient), where Newton
+        cannot move: in a neutral zone the Jacobian is zero, and at a kink it
+        is one-sided."""
+        qv, _, it = _pseudo_transient(model, residual, jacobian, q0, acc_tol, tol, 10 * max_iter)
+        return qv, it
 
     def march(q, current, target, phase):
         """Continuation from `current` to `target`, halving failed steps."""
@@ -432,6 +407,52 @@ def solve_static(model, loads, levels, gravity=GRAVITY, tol=1e-10, acc_tol=1e-6,
         done_levels.append(current)
         iters.append(it)
     return StaticSolution(model, loads, np.array(done_levels), np.array(states), outputs, np.array(iters))
+
+
+def _pseudo_transient(model, residual, jacobian, q0, acc_tol, tol, max_steps, keep_fast_jacobian=False):
+    """Pseudo-transient continuation (Kelley and Keyes 1998) toward a rest
+    point of the flow dq/ds = qacc(q): implicit Euler steps in pseudo-time,
+    the step growing as the residual falls (switched evolution relaxation),
+    so it ends as Newton's method. A trial posture where the model gives no
+    finite residual cuts the step. Ends when every residual is below
+    ``acc_tol``, or a step below ``tol`` leaves them under ``1e3 acc_tol`` (a
+    neutral zone). ``keep_fast_jacobian`` keeps the Jacobian while the
+    residual falls by 5x per step.
+
+    Returns
+    -------
+    q, r, steps
+        q is None if ``max_steps`` passed without convergence; r is the last
+        residual.
+    """
+    q = q0.copy()
+    r = residual(q)
+    J = jacobian(q, r)
+    ds = 1.0 / (1e-3 * max(np.abs(np.diag(J)).max(), 1.0))
+    norm = np.linalg.norm(r)
+    for it in range(1, max_steps + 1):
+        if np.abs(r).max() < acc_tol:
+            return q, r, it
+        dx = np.linalg.solve(np.eye(model.nv) / ds - J, r)
+        step = np.abs(dx).max()
+        if step > 0.05:  # more than 50 mm or 0.05 rad in one go: cut back
+            dx *= 0.05 / step
+        trial = _tangent_step(model, q, dx)
+        rt = residual(trial)
+        if not np.all(np.isfinite(rt)):
+            ds /= 10
+            continue
+        new = np.linalg.norm(rt)
+        ds *= min(10.0, max(0.1, norm / max(new, 1e-300)))
+        fast = new < 0.2 * norm
+        q, r, norm = trial, rt, new
+        if step < tol and np.abs(r).max() < 1e3 * acc_tol:
+            return q, r, it
+        if np.abs(r).max() < acc_tol:
+            return q, r, it + 1
+        if not (keep_fast_jacobian and fast):
+            J = jacobian(q, r)
+    return None, r, max_steps
 
 
 def _tangent_columns(model):
@@ -537,33 +558,14 @@ def equilibrium_state(sim, t=None, acc_tol=1e-6, tol=1e-10, max_iter=400, fd_ste
         raise QuasiStaticError(f"no equilibrium found at t = {t:g} s: the model cannot be evaluated at the "
                                "starting posture")
     if nv and np.abs(r).max() >= acc_tol:
-        J = jacobian(q, r)
-        ds = 1.0 / (1e-3 * max(np.abs(np.diag(J)).max(), 1.0))
-        norm = np.linalg.norm(r)
-        for _ in range(max_iter):
-            dx = np.linalg.solve(np.eye(nv) / ds - J, r)
-            step = np.abs(dx).max()
-            if step > 0.05:  # more than 50 mm or 0.05 rad in one go: cut back
-                dx *= 0.05 / step
-            trial = _tangent_step(model, q, dx)
-            rt = residual(trial)
-            if not np.all(np.isfinite(rt)):
-                ds /= 10
-                continue
-            new = np.linalg.norm(rt)
-            ds *= min(10.0, max(0.1, norm / max(new, 1e-300)))  # switched evolution relaxation
-            fast = new < 0.2 * norm
-            q, r, norm = trial, rt, new
-            if np.abs(r).max() < acc_tol or (step < tol and np.abs(r).max() < 1e3 * acc_tol):
-                break
-            if not fast:  # keep the Jacobian while the residual falls fast
-                J = jacobian(q, r)
-        else:
+        found, r, _ = _pseudo_transient(model, residual, jacobian, q, acc_tol, tol, max_iter, keep_fast_jacobian=True)
+        if found is None:
             worst = int(np.argmax(np.abs(r)))
             body = next(model.body_names[i] for i in range(len(model.body_names))
                         if model._vadr[i] <= worst < model._vadr[i] + model._nv[i])
             raise QuasiStaticError(f"no equilibrium found at t = {t:g} s after {max_iter} steps: residual "
                                    f"acceleration {np.abs(r).max():.3g} (m/s^2 or rad/s^2) at body '{body}'")
+        q = found
     state[:nq] = q
     state[nq + nv:] = sim.evaluate(state, t=t)["contact"][:, 2]  # at the force: on the loading branch
     return state, float(np.abs(r).max()) if nv else 0.0
