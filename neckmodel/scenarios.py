@@ -55,8 +55,8 @@ def check_initial(initial):
 
 
 #: equilibria found by :func:`start`, per model (models are immutable):
-#: {inputs: state}; a sweep over what happens after the start (activation
-#: level, onset, tolerances) solves its equilibrium once
+#: {(inputs, t): (state, residual)}; a sweep over what happens after the
+#: start (activation level, onset, tolerances) solves its equilibrium once
 _EQUILIBRIA = weakref.WeakKeyDictionary()
 
 
@@ -70,8 +70,9 @@ def start(sim, initial, inputs=None):
     inputs : hashable, optional
         Everything that sets the simulation's inputs at its start (the
         caller knows them: e.g. the scenario, gravity and each muscle's
-        initial neural input). Given, an equilibrium found before for the
-        same model and inputs is reused instead of solved again.
+        activation there, :func:`activation_at_start`). Given, an
+        equilibrium found before for the same model and inputs is reused
+        instead of solved again.
     """
     check_initial(initial)
     if initial != "equilibrium":
