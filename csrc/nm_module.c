@@ -761,6 +761,25 @@ static void restore_state(const nm_model *m, nm_data *d, kept_state *k) {
   free(k->state);
 }
 
+/* f(t, y) of nrows states (or, with jacobian, the tangent Jacobian of one)
+ * into o, leaving the simulation's own time and state as they were; -1 if
+ * out of memory, else the status, with *row the state that failed. */
+static int evaluate_kept(SimulationObject *self, int jacobian, double t, const double *y, double *o, npy_intp nrows,
+                         nm_error *err, npy_intp *row) {
+  const nm_model *m = self->model->m;
+  kept_state kept;
+  if (!keep_state(m, self->d, &kept)) return -1;
+  nm_status st = NM_OK;
+  for (*row = 0; *row < nrows; ++*row) {
+    const double *yk = y + *row * m->nstate;
+    double *ok = o + *row * m->nstate;
+    st = jacobian ? nm_jacobian(m, self->d, t, yk, ok, m->nstate, err) : nm_rhs(m, self->d, t, yk, ok, err);
+    if (st) break;
+  }
+  restore_state(m, self->d, &kept);
+  return (int)st;
+}
+
 /* State derivative f(t, y), or with jacobian=True the element-tangent
  * Jacobian df/dy (nm_jacobian), at a given state; the simulation's own
  * state is left as it was. */
@@ -777,21 +796,16 @@ static PyObject *Simulation_derivative(SimulationObject *self, PyObject *args, P
   if (!s) return NULL;
   npy_intp n = m->nstate, dims[2] = {n, n};
   PyObject *out = want_jac ? PyArray_SimpleNew(2, dims, NPY_DOUBLE) : PyArray_SimpleNew(1, &n, NPY_DOUBLE);
-  kept_state kept;
-  if (!out || !keep_state(m, self->d, &kept)) {
-    Py_XDECREF(out);
-    Py_DECREF(s);
-    return PyErr_NoMemory();
-  }
   nm_error err = {NM_OK, ""};
-  double *y = (double *)PyArray_DATA(s), *o = (double *)PyArray_DATA((PyArrayObject *)out);
+  npy_intp row;
   /* the C Jacobian is column-major: fill the transpose, then swap the array's axes */
-  nm_status st = want_jac ? nm_jacobian(m, self->d, t, y, o, (int)n, &err) : nm_rhs(m, self->d, t, y, o, &err);
-  restore_state(m, self->d, &kept);
+  int st = out ? evaluate_kept(self, want_jac, t, (double *)PyArray_DATA(s),
+                               (double *)PyArray_DATA((PyArrayObject *)out), 1, &err, &row)
+               : -1;
   Py_DECREF(s);
   if (st) {
-    Py_DECREF(out);
-    return raise_status(&err);
+    Py_XDECREF(out);
+    return st < 0 ? PyErr_NoMemory() : raise_status(&err);
   }
   if (want_jac) {
     PyObject *tr = PyArray_Transpose((PyArrayObject *)out, NULL);
@@ -829,25 +843,18 @@ static PyObject *Simulation_derivatives(SimulationObject *self, PyObject *args) 
   }
   npy_intp dims[2] = {PyArray_DIM(s, 0), m->nstate};
   PyObject *out = PyArray_SimpleNew(2, dims, NPY_DOUBLE);
-  kept_state kept;
-  if (!out || !keep_state(m, self->d, &kept)) {
-    Py_XDECREF(out);
-    Py_DECREF(s);
-    return PyErr_NoMemory();
-  }
   nm_error err = {NM_OK, ""};
-  nm_status st = NM_OK;
-  const double *y = (const double *)PyArray_DATA(s);
-  double *o = (double *)PyArray_DATA((PyArrayObject *)out);
-  npy_intp k = 0;
-  for (; k < dims[0] && st == NM_OK; k++) st = nm_rhs(m, self->d, t, y + k * m->nstate, o + k * m->nstate, &err);
-  restore_state(m, self->d, &kept);
+  npy_intp row;
+  int st = out ? evaluate_kept(self, 0, t, (const double *)PyArray_DATA(s),
+                               (double *)PyArray_DATA((PyArrayObject *)out), dims[0], &err, &row)
+               : -1;
   Py_DECREF(s);
   if (st) {
-    Py_DECREF(out);
-    nm_error row = err; /* which state failed */
-    snprintf(row.msg, sizeof row.msg, "states row %zd: %s", (Py_ssize_t)(k - 1), err.msg);
-    return raise_status(&row);
+    Py_XDECREF(out);
+    if (st < 0) return PyErr_NoMemory();
+    nm_error named = err; /* which state failed */
+    snprintf(named.msg, sizeof named.msg, "states row %zd: %s", (Py_ssize_t)row, err.msg);
+    return raise_status(&named);
   }
   return out;
 }
