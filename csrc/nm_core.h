@@ -280,6 +280,8 @@ typedef struct {
   double step;                 /* fixed step for RK4 */
   long max_num_steps;
   int max_order;               /* CVODE: highest order (BDF 1-5, Adams 1-12); 0 = CVODE's own (5, 12) */
+  double newton_tol;           /* CVODE: the Newton iteration stops once its error estimate is below this
+                                * fraction of the local error test (CVodeSetNonlinConvCoef); 0 = CVODE's 0.1 */
 } nm_options;
 
 /* ------------------------------------------------------------------ data */
@@ -326,7 +328,11 @@ typedef struct {
   double *jac_body;            /* 6 nbody x nv: world twist (w; v at origin) per joint velocity */
   double *jac_mass;            /* nv x nv: mass matrix, then its Cholesky factor */
   double *jac_k, *jac_c;       /* nv x nv: generalized stiffness and damping, then M^-1 times them */
-  double *jac_tmp;             /* 6 x nv */
+  double *jac_tmp;             /* 6 nbody x nv: I_b J_b of every body */
+  double *jac_kdir, *jac_cdir; /* ndir x nv: directions scaled by sqrt|stiffness|, sqrt|damping| (nm_jdir_end);
+                                * those that add to K or C from the front, those that subtract from the back */
+  int jac_ndir;                /* capacity: 6 nkelvin + nline + ncontact */
+  int jac_nk[2], jac_nc[2];    /* stored directions: [adding, subtracting] */
   double *jac_g;               /* nv: one direction's gradient */
   double *jac_zcol;            /* ncontact x nv: M^-1 times contact gradients */
   double *eval_state;          /* nstate: the state of the last nm_forward, at eval_t (its outputs' state) */
@@ -449,8 +455,8 @@ void nm_record_store(const nm_model *m, const nm_data *d, nm_record *r, int k);
 nm_status nm_integrate(const nm_model *m, nm_data *d, const nm_options *opt,
                        nm_record *r, double t_end, nm_error *err);
 void nm_options_default(nm_options *opt);
-/* NM_ERR_INPUT naming the problem if opt->max_order does not suit opt->method */
-nm_status nm_check_max_order(const nm_options *opt, nm_error *err);
+/* NM_ERR_INPUT naming the problem if opt->max_order or opt->newton_tol does not suit opt->method */
+nm_status nm_check_cvode_options(const nm_options *opt, nm_error *err);
 
 /* (I - gamma J) x = b with the tangent Jacobian J at (t, y), solved by
  * linear solver ls as the CVODE integrators do (for tests) */

@@ -35,15 +35,18 @@ static void data_layout(const nm_model *m, nm_data *d, nm_arena *a) {
   TAKE(ws, NM_WS_PER_BODY * nb);
   TAKE(excitation, 3 * m->size.nline);
   TAKE(bapplied, 6 * nb);
-  TAKE(jac_body, 6 * nb * m->nv);
-  TAKE(jac_mass, m->nv * m->nv);
-  TAKE(jac_k, m->nv * m->nv);
-  TAKE(jac_c, m->nv * m->nv);
-  TAKE(jac_tmp, 6 * m->nv);
+  TAKE(jac_body, (size_t)6 * nb * m->nv);
+  TAKE(jac_mass, (size_t)m->nv * m->nv);
+  TAKE(jac_k, (size_t)m->nv * m->nv);
+  TAKE(jac_c, (size_t)m->nv * m->nv);
+  TAKE(jac_tmp, (size_t)6 * nb * m->nv);
+  d->jac_ndir = 6 * m->size.nkelvin + m->size.nline + m->size.ncontact;
+  TAKE(jac_kdir, (size_t)d->jac_ndir * m->nv);
+  TAKE(jac_cdir, (size_t)d->jac_ndir * m->nv);
   TAKE(jac_g, m->nv);
-  TAKE(jac_zcol, m->size.ncontact * m->nv);
+  TAKE(jac_zcol, (size_t)m->size.ncontact * m->nv);
   TAKE(eval_state, m->nstate);
-  TAKE(jac_gc, m->size.ncontact * m->nv);
+  TAKE(jac_gc, (size_t)m->size.ncontact * m->nv);
   TAKE(jac_cinfo, 2 * m->size.ncontact);
   TAKE(jac_dirw, 6 * nb);
 #undef TAKE

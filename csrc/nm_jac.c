@@ -124,35 +124,43 @@ static void direction_gradient(const nm_model *m, nm_data *d, double *restrict g
   for (int s = 0; s < d->jac_dirn; s++) d->jac_dirslot[d->jac_dirbody[s]] = -1;
 }
 
-/* Row i of K += a g^T and C += b g^T over columns [j0, j1) */
-static void rank_one_row(double *restrict Ki, double *restrict Ci, const double *restrict g, double a, double b, int j0,
-                         int j1) {
-  for (int j = j0; j < j1; j++) Ki[j] += a * g[j];
-  for (int j = j0; j < j1; j++) Ci[j] += b * g[j];
+/* Keep g scaled by sqrt|a| for the sum of a g g^T: adding directions
+ * (a > 0) from the front of buf, subtracting ones from the back. */
+static void keep_direction(double *buf, int *count, int ndir, int nv, const double *g, double a) {
+  if (a == 0) return;
+  double *col = a > 0 ? buf + (size_t)count[0]++ * nv : buf + (size_t)(ndir - ++count[1]) * nv;
+  double s = sqrt(fabs(a));
+  for (int j = 0; j < nv; j++) col[j] = s * g[j];
 }
 
-/* End a direction: its gradient g (into g_out if given) and the rank-one
- * updates K -= k g g^T, C -= c g g^T over g's span (6 x 6 for a single
- * level). */
+/* End a direction: its gradient g (into g_out if given), kept for
+ * K -= k g g^T and C -= c g g^T (tangent_sums). */
 void nm_jdir_end(const nm_model *m, nm_data *d, double k, double c, double *g_out) {
   int nv = m->nv, lo, hi;
   double *g = g_out ? g_out : d->jac_g;
   direction_gradient(m, d, g, &lo, &hi);
-  if (k == 0 && c == 0) return;
-  for (int i = lo; i <= hi; i++) /* upper triangles; nm_jacobian mirrors them */
-    rank_one_row(d->jac_k + (size_t)i * nv, d->jac_c + (size_t)i * nv, g, -k * g[i], -c * g[i], i, hi + 1);
+  if (lo > hi) return;
+  keep_direction(d->jac_kdir, d->jac_nk, d->jac_ndir, nv, g, -k);
+  keep_direction(d->jac_cdir, d->jac_nc, d->jac_ndir, nv, g, -c);
 }
 
 /* ------------------------------------------------------ linear algebra */
 
-/* M = sum_b J_b^T I_b J_b with I_b the spatial inertia about the origin in world axes */
+static void matrix_products(const double *A, const double *B, int n, int nv, double *M);
+
+/* M = sum_b J_b^T I_b J_b with I_b the spatial inertia about the origin in
+ * world axes: the rows of I_b J_b for every body, then one product with
+ * the stacked J_b (matrix_products) */
 static void mass_matrix(const nm_model *m, nm_data *d) {
-  int nv = m->nv;
-  double *M = d->jac_mass, *T = d->jac_tmp;
-  for (int i = 0; i < nv * nv; i++) M[i] = 0;
-  for (int b = 0; b < m->size.nbody; b++) {
-    if (m->body_nv[b] == 0 && m->body_joint[b] == NM_JOINT_PRESCRIBED) continue;
+  int nv = m->nv, nb = m->size.nbody;
+  double *T = d->jac_tmp;
+  for (int b = 0; b < nb; b++) {
     const double *R = d->xmat + 9 * b, *Ib = m->body_spatial + 36 * b, *Jb = d->jac_body + (size_t)6 * b * nv;
+    double *Tb = T + (size_t)6 * b * nv;
+    if (m->body_nv[b] == 0 && m->body_joint[b] == NM_JOINT_PRESCRIBED) { /* its J_b is zero */
+      memset(Tb, 0, sizeof(double) * (size_t)6 * nv);
+      continue;
+    }
     double Iw[36];
     for (int bi = 0; bi < 2; bi++) /* Iw = R6 Ib R6^T, R6 = diag(R, R) */
       for (int bj = 0; bj < 2; bj++)
@@ -163,22 +171,22 @@ static void mass_matrix(const nm_model *m, nm_data *d) {
               for (int l = 0; l < 3; l++) s += R[3 * i + k] * Ib[6 * (3 * bi + k) + 3 * bj + l] * R[3 * j + l];
             Iw[6 * (3 * bi + i) + 3 * bj + j] = s;
           }
-    for (int i = 0; i < 6; i++) /* T rows = Iw Jb */
+    for (int i = 0; i < 6; i++) /* Tb rows = Iw Jb */
       for (int j = 0; j < nv; j++) {
         double s = 0;
         for (int k = 0; k < 6; k++) s += Iw[6 * i + k] * Jb[(size_t)k * nv + j];
-        T[(size_t)i * nv + j] = s;
-      }
-    for (int k = 0; k < 6; k++)
-      for (int i = 0; i < nv; i++) {
-        double a = Jb[(size_t)k * nv + i];
-        if (a == 0) continue;
-        for (int j = 0; j < nv; j++) M[(size_t)i * nv + j] += a * T[(size_t)k * nv + j];
+        Tb[(size_t)i * nv + j] = s;
       }
   }
+  matrix_products(d->jac_body, T, 6 * nb, nv, d->jac_mass);
 }
 
 #ifdef NM_HAVE_LAPACK
+extern void dsyrk_(const char *uplo, const char *trans, const int *n, const int *k, const double *alpha,
+                   const double *a, const int *lda, const double *beta, double *c, const int *ldc);
+extern void dgemm_(const char *ta, const char *tb, const int *m, const int *n, const int *k, const double *alpha,
+                   const double *a, const int *lda, const double *b, const int *ldb, const double *beta, double *c,
+                   const int *ldc);
 extern void dpotrf_(const char *uplo, const int *n, double *a, const int *lda, int *info);
 extern void dpotrs_(const char *uplo, const int *n, const int *nrhs, const double *a, const int *lda, double *b,
                     const int *ldb, int *info);
@@ -230,6 +238,50 @@ static void spd_solve(const double *L, int n, double *B, int nrhs) {
     }
   }
 #endif
+}
+
+/* M = A^T B for row-major A, B of n rows and nv columns (M symmetric) */
+static void matrix_products(const double *A, const double *B, int n, int nv, double *M) {
+  if (nv <= 0) return;
+#ifdef NM_HAVE_LAPACK
+  const double one = 1.0, zero = 0.0;
+  if (n > 0) { /* column-major: A, B are nv x n; M = A B^T */
+    dgemm_("N", "T", &nv, &nv, &n, &one, A, &nv, B, &nv, &zero, M, &nv);
+    return;
+  }
+#endif
+  memset(M, 0, sizeof(double) * (size_t)nv * nv);
+  for (int r = 0; r < n; r++)
+    for (int i = 0; i < nv; i++) {
+      double a = A[(size_t)r * nv + i];
+      if (a == 0) continue;
+      for (int j = 0; j < nv; j++) M[(size_t)i * nv + j] += a * B[(size_t)r * nv + j];
+    }
+}
+
+/* K += sum of the kept directions' a g g^T (keep_direction): the upper
+ * triangle of row-major K (nm_jacobian mirrors it) */
+static void tangent_sums(const double *buf, const int *count, int ndir, int nv, double *K) {
+  for (int part = 0; part < 2; part++) {
+    int n = count[part];
+    const double *cols = part == 0 ? buf : buf + (size_t)(ndir - n) * nv;
+    double sign = part == 0 ? 1.0 : -1.0;
+    if (n == 0) continue;
+#ifdef NM_HAVE_LAPACK
+    /* column-major K's lower triangle is row-major K's upper one */
+    const double one = 1.0;
+    dsyrk_("L", "N", &nv, &n, &sign, cols, &nv, &one, K, &nv);
+#else
+    for (int c = 0; c < n; c++) {
+      const double *g = cols + (size_t)c * nv;
+      for (int i = 0; i < nv; i++) {
+        double a = sign * g[i];
+        if (a == 0) continue;
+        for (int j = i; j < nv; j++) K[(size_t)i * nv + j] += a * g[j];
+      }
+    }
+#endif
+  }
 }
 
 /* ---------------------------------------------------- coordinate maps */
@@ -300,9 +352,12 @@ nm_status nm_jacobian(const nm_model *m, nm_data *d, double t, const double *y, 
   for (int b = 0; b < nb; b++) d->jac_dirslot[b] = -1;
   memset(K, 0, sizeof(double) * (size_t)nv * nv);
   memset(C, 0, sizeof(double) * (size_t)nv * nv);
+  d->jac_nk[0] = d->jac_nk[1] = d->jac_nc[0] = d->jac_nc[1] = 0;
   nm_kelvin_tangents(m, d);
   nm_line_tangents(m, d);
   nm_contact_tangents(m, d);
+  tangent_sums(d->jac_kdir, d->jac_nk, d->jac_ndir, nv, K);
+  tangent_sums(d->jac_cdir, d->jac_nc, d->jac_ndir, nv, C);
 
   for (int i = 0; i < nv; i++) /* the lower triangles from the upper ones */
     for (int j = 0; j < i; j++) {

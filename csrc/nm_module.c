@@ -378,14 +378,14 @@ static void Simulation_dealloc(SimulationObject *self) {
 
 static int Simulation_init(SimulationObject *self, PyObject *args, PyObject *kwds) {
   static char *kwlist[] = {"model", "method", "rtol", "atol", "max_step", "first_step", "step", "max_num_steps",
-                           "jacobian", "linear_solver", "max_order", NULL};
+                           "jacobian", "linear_solver", "max_order", "newton_tol", NULL};
   PyObject *model;
   nm_options opt;
   nm_options_default(&opt);
   int method = (int)opt.method, jacobian = (int)opt.jacobian, linear_solver = (int)opt.linear_solver;
-  if (!PyArg_ParseTupleAndKeywords(args, kwds, "O!|idddddliii", kwlist, &ModelType, &model, &method, &opt.rtol,
+  if (!PyArg_ParseTupleAndKeywords(args, kwds, "O!|idddddliiid", kwlist, &ModelType, &model, &method, &opt.rtol,
                                    &opt.atol, &opt.max_step, &opt.first_step, &opt.step, &opt.max_num_steps,
-                                   &jacobian, &linear_solver, &opt.max_order))
+                                   &jacobian, &linear_solver, &opt.max_order, &opt.newton_tol))
     return -1;
   if (linear_solver != NM_LS_BLOCK && linear_solver != NM_LS_DENSE) {
     PyErr_Format(PyExc_ValueError, "unknown linear solver code %d", linear_solver);
@@ -408,7 +408,7 @@ static int Simulation_init(SimulationObject *self, PyObject *args, PyObject *kwd
   }
   opt.method = (nm_integrator)method;
   nm_error err = {NM_OK, ""};
-  if (nm_check_max_order(&opt, &err)) {
+  if (nm_check_cvode_options(&opt, &err)) {
     raise_status(&err);
     return -1;
   }

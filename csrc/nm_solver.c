@@ -36,7 +36,7 @@
 
 const char *nm_sundials_version(void) { return SUNDIALS_VERSION; }
 
-nm_status nm_check_max_order(const nm_options *opt, nm_error *err) {
+nm_status nm_check_cvode_options(const nm_options *opt, nm_error *err) {
   int cap = opt->method == NM_INT_CVODE_BDF ? 5 : opt->method == NM_INT_CVODE_ADAMS ? 12 : 0;
   const char *name = opt->method == NM_INT_CVODE_BDF ? "CVODE BDF" : "CVODE Adams";
   if (cap == 0 && opt->max_order != 0)
@@ -44,6 +44,11 @@ nm_status nm_check_max_order(const nm_options *opt, nm_error *err) {
                    opt->max_order);
   if (opt->max_order < 0 || opt->max_order > cap)
     return nm_fail(err, NM_ERR_INPUT, "max_order %d: %s takes 1 to %d (0: its default)", opt->max_order, name, cap);
+  if (cap == 0 && opt->newton_tol != 0)
+    return nm_fail(err, NM_ERR_INPUT, "newton_tol %g: only the CVODE integrators have a Newton iteration",
+                   opt->newton_tol);
+  if (!(opt->newton_tol >= 0 && opt->newton_tol <= 1))
+    return nm_fail(err, NM_ERR_INPUT, "newton_tol %g: must be in (0, 1] (0: CVODE's default 0.1)", opt->newton_tol);
   return NM_OK;
 }
 
@@ -58,6 +63,7 @@ void nm_options_default(nm_options *opt) {
   opt->step = 1e-5;
   opt->max_num_steps = 1000000;
   opt->max_order = 0;
+  opt->newton_tol = 0;
 }
 
 /* What the SUNDIALS callbacks need: the model, the data and the first
@@ -248,6 +254,7 @@ static nm_status run_cvode(const nm_model *m, nm_data *d, const nm_options *opt,
        * without it some tolerances took 8x the steps (docs/benchmarks.md) */
       (opt->method == NM_INT_CVODE_BDF && (flag = CVodeSetStabLimDet(mem, SUNTRUE))) ||
       (opt->max_order > 0 && (flag = CVodeSetMaxOrd(mem, opt->max_order))) ||
+      (opt->newton_tol > 0 && (flag = CVodeSetNonlinConvCoef(mem, opt->newton_tol))) ||
       (flag = CVodeSetMaxNumSteps(mem, opt->max_num_steps)) || (flag = CVodeSetStopTime(mem, t_end)) ||
       (opt->max_step > 0 && (flag = CVodeSetMaxStep(mem, opt->max_step))) ||
       (opt->first_step > 0 && (flag = CVodeSetInitStep(mem, opt->first_step)))) {
@@ -509,7 +516,7 @@ nm_status nm_integrate(const nm_model *m, nm_data *d, const nm_options *opt, nm_
   if (opt->method == NM_INT_RK4 && !(opt->step > 0 && isfinite(opt->step)))
     return nm_fail(err, NM_ERR_INPUT, "RK4: step %g s must be positive", opt->step);
   if (opt->max_num_steps < 1) return nm_fail(err, NM_ERR_INPUT, "max_num_steps must be at least 1");
-  if (nm_check_max_order(opt, err)) return err->status;
+  if (nm_check_cvode_options(opt, err)) return err->status;
   for (int k = 0; k < r->nout; k++) {
     if (!(r->time[k] >= d->t && r->time[k] <= t_end))
       return nm_fail(err, NM_ERR_INPUT, "output time %g s (index %d) is outside the run [%g, %g] s", r->time[k], k,

@@ -11,13 +11,18 @@ from .simulation import Simulation
 
 #: integrator settings used by the scenarios unless overridden: CVODE BDF
 #: up to order 2, rtol 1e-4, atol 1e-4 (m, rad, m/s, rad/s; 0.1 N on
-#: hysteresis forces). Order 2 is A-stable; some of the neck's lightly damped
-#: vertebral modes above 5 kHz lie outside the stability wedges of orders
-#: 3-5, and at rtol 1e-4 order 2 took 1.5-1.7x fewer evaluations on the NBDL
-#: runs (see Simulation, max_order). Measured on the NBDL frontal run from
-#: equilibrium: the peak head angle moves by at most 0.03 % (0.02 deg) when
-#: both tolerances are tightened 10x (docs/benchmarks.md, session 5).
-DEFAULT_SOLVER = dict(integrator="cvode_bdf", rtol=1e-4, atol=1e-4, max_order=2)
+#: hysteresis forces), Newton iterations converged to 0.03 of the error test.
+#: Order 2 is A-stable; some of the neck's lightly damped vertebral modes
+#: above 5 kHz lie outside the stability wedges of orders 3-5, and at rtol
+#: 1e-4 order 2 took 1.5-1.7x fewer evaluations on the NBDL runs (see
+#: Simulation, max_order). CVODE's default Newton coefficient 0.1 leaves
+#: residuals that keep those modes ringing at the tolerance's level; at 0.03
+#: the NBDL runs take 13-46 % fewer steps, with a step count that no longer
+#: jumps by up to 2x when the tolerance moves by 2 % (see Simulation,
+#: newton_tol). Measured on the NBDL frontal run from equilibrium: the peak
+#: head angle moves by at most 0.03 % (0.02 deg) when both tolerances are
+#: tightened 10x (docs/benchmarks.md, sessions 5 and 6).
+DEFAULT_SOLVER = dict(integrator="cvode_bdf", rtol=1e-4, atol=1e-4, max_order=2, newton_tol=0.03)
 
 
 def solver_settings(**solver):
@@ -33,11 +38,14 @@ def solver_settings(**solver):
     -------
     dict
         ``DEFAULT_SOLVER`` updated with ``solver``. The order limit stays
-        with BDF: another integrator gets one only when ``solver`` asks.
+        with BDF and the Newton coefficient with the CVODE integrators:
+        another integrator gets them only when ``solver`` asks.
     """
     settings = dict(DEFAULT_SOLVER, **solver)
     if settings["integrator"] != "cvode_bdf" and "max_order" not in solver:
         del settings["max_order"]
+    if settings["integrator"] not in ("cvode_bdf", "cvode_adams") and "newton_tol" not in solver:
+        del settings["newton_tol"]
     return settings
 
 

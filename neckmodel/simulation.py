@@ -277,11 +277,22 @@ class Simulation:
         1.7x fewer evaluations at tolerances from 1e-2 to 1e-5 (the same
         work at 1e-2; docs/benchmarks.md). Smooth problems at tight
         tolerances want the higher orders.
+    newton_tol : float, optional
+        CVODE's nonlinear convergence coefficient
+        (``CVodeSetNonlinConvCoef``): each step's Newton iteration stops
+        once its error estimate is below this fraction of the local error
+        test. Default CVODE's own, 0.1; in (0, 1]; not for ``"arkode_erk"``
+        or ``"rk4"``. The neck scenarios use 0.03
+        (``neckmodel.scenarios.DEFAULT_SOLVER``): at 0.1 what the iteration
+        leaves behind keeps the neck's lightly damped vertebral modes
+        ringing at the level of the tolerance, so the error test cuts steps
+        for noise; a tighter iteration costs a little more per step and
+        takes far fewer, steadier steps (docs/benchmarks.md, session 6).
     """
 
     def __init__(self, model, integrator="cvode_bdf", rtol=1e-6, atol=1e-8, max_step=0.0, first_step=0.0,
                  step=1e-5, max_num_steps=1_000_000, jacobian="tangent", linear_solver="block", motion=None,
-                 gravity=(0.0, 0.0, 0.0), field_histories=None, max_order=None):
+                 gravity=(0.0, 0.0, 0.0), field_histories=None, max_order=None, newton_tol=None):
         if integrator not in INTEGRATORS:
             raise ValueError(f"unknown integrator '{integrator}' (one of {', '.join(INTEGRATORS)})")
         if jacobian not in JACOBIANS:
@@ -300,11 +311,20 @@ class Simulation:
             if not 1 <= max_order <= MAX_ORDER[integrator]:
                 raise ValueError(f"max_order {max_order}: {integrator} takes 1 to {MAX_ORDER[integrator]} "
                                  "(None: CVODE's default)")
+        if newton_tol is None:
+            newton_tol = 0.0  # CVODE's own
+        elif integrator not in MAX_ORDER:
+            raise ValueError(f"newton_tol: only the CVODE integrators have a Newton iteration, not '{integrator}'")
+        else:
+            newton_tol = float(newton_tol)
+            if not 0.0 < newton_tol <= 1.0:
+                raise ValueError(f"newton_tol {newton_tol:g}: must be in (0, 1] (None: CVODE's default 0.1)")
         self.model = model
         self.integrator = integrator
         self._core = _core.Simulation(model._core, INTEGRATORS[integrator], float(rtol), float(atol),
                                       float(max_step), float(first_step), float(step), int(max_num_steps),
-                                      JACOBIANS[jacobian], LINEAR_SOLVERS[linear_solver], int(max_order))
+                                      JACOBIANS[jacobian], LINEAR_SOLVERS[linear_solver], int(max_order),
+                                      newton_tol)
         if motion is not None:
             self.set_motion(motion)
         self.set_field(gravity, field_histories)

@@ -168,6 +168,32 @@ def test_max_order_must_be_an_integer():
         nm.Simulation(model, max_order=2.5)
 
 
+@pytest.mark.parametrize("integrator,tol,message", [
+    ("cvode_bdf", 0.0, "newton_tol 0: must be in \\(0, 1\\]"),
+    ("cvode_bdf", -0.1, "newton_tol -0.1: must be in \\(0, 1\\]"),
+    ("cvode_bdf", 1.5, "newton_tol 1.5: must be in \\(0, 1\\]"),
+    ("cvode_bdf", math.nan, "newton_tol nan: must be in \\(0, 1\\]"),
+    ("rk4", 0.05, "only the CVODE integrators have a Newton iteration, not 'rk4'"),
+    ("arkode_erk", 0.05, "only the CVODE integrators have a Newton iteration, not 'arkode_erk'"),
+])
+def test_bad_newton_tol(integrator, tol, message):
+    model = base_builder().build()
+    with pytest.raises(ValueError, match=message):
+        nm.Simulation(model, integrator=integrator, newton_tol=tol)
+
+
+@pytest.mark.parametrize("method,tol,message", [
+    (0, -0.5, "newton_tol -0.5: must be in \\(0, 1\\]"),
+    (0, math.inf, "newton_tol inf: must be in \\(0, 1\\]"),
+    (2, 0.05, "newton_tol 0.05: only the CVODE integrators have a Newton iteration"),
+])
+def test_core_checks_newton_tol(method, tol, message):
+    """The core checks the coefficient itself, as it does the order limit."""
+    model = base_builder().build()
+    with pytest.raises(ValueError, match=message):
+        nm._core.Simulation(model._core, method, 1e-6, 1e-8, 0.0, 0.0, 1e-5, 1000, 1, 0, 0, tol)
+
+
 @pytest.mark.parametrize("method,order,message", [
     (0, 6, "max_order 6: CVODE BDF takes 1 to 5"),
     (0, -1, "max_order -1: CVODE BDF takes 1 to 5"),

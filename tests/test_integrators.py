@@ -79,3 +79,30 @@ def test_scenarios_cap_bdf_at_order_2_only():
     for name in ("cvode_adams", "arkode_erk", "rk4"):
         assert "max_order" not in solver_settings(integrator=name)
     assert solver_settings(integrator="cvode_adams", max_order=3)["max_order"] == 3
+
+
+def test_newton_tol_is_applied_and_keeps_the_answer():
+    """CVODE's nonlinear convergence coefficient reaches CVODE: at 0.01 the
+    iteration works harder per step than at CVODE's 0.1 (more Newton
+    iterations per step), and the head flexion stays within the tolerance's
+    reach of the default run (1e-3 deg at rtol 1e-6)."""
+    model = demo.chain_model(n_lines=30)
+    out = {}
+    for tol in (None, 0.01):
+        sim = nm.Simulation(model, rtol=1e-6, atol=1e-8, newton_tol=tol, motion=demo.frontal_pulse())
+        out[tol] = sim.run(T_END, np.linspace(0.0, T_END, 151))
+    per_step = {tol: r.stats["nniter"] / r.nsteps for tol, r in out.items()}
+    assert per_step[0.01] > 1.05 * per_step[None]
+    np.testing.assert_allclose(head_flexion_deg(out[0.01]), head_flexion_deg(out[None]), atol=1e-3)
+
+
+def test_scenarios_tighten_the_newton_iteration_for_cvode_only():
+    """The neck scenarios set newton_tol for the CVODE integrators
+    (docs/benchmarks.md, session 6); the explicit ones have no Newton
+    iteration and get none unless asked (which then fails in Simulation)."""
+    from neckmodel.scenarios import DEFAULT_SOLVER, solver_settings
+    assert solver_settings()["newton_tol"] == DEFAULT_SOLVER["newton_tol"]
+    assert solver_settings(integrator="cvode_adams")["newton_tol"] == DEFAULT_SOLVER["newton_tol"]
+    assert solver_settings(newton_tol=0.1)["newton_tol"] == 0.1
+    for name in ("arkode_erk", "rk4"):
+        assert "newton_tol" not in solver_settings(integrator=name)
