@@ -45,13 +45,16 @@ SETTINGS = [
     # BDF up to CVODE's default order 5: orders 3-5 are unstable on the neck's lightly damped
     # vertebral modes (docs/benchmarks.md, session 4)
     ("order 5", bdf(2e-3, max_order=5), "equilibrium"),
-    # CVODE's stock Newton solver: difference-quotient Jacobian, one dense LU, order 5: for the ratio
-    ("stock CVODE", bdf(2e-3, max_order=5, jacobian="dq", linear_solver="dense"), "equilibrium"),
+    # CVODE's default Newton convergence coefficient (0.1) instead of the scenarios' 0.03
+    ("Newton 0.1", bdf(2e-3, newton_tol=None), "equilibrium"),
+    # CVODE's stock Newton solver: difference-quotient Jacobian, one dense LU, order 5, its default
+    # convergence coefficient: for the ratio
+    ("stock CVODE", bdf(2e-3, max_order=5, jacobian="dq", linear_solver="dense", newton_tol=None), "equilibrium"),
     # explicit: its steps are bounded by the stiffest mode, not the tolerance (one run: 15 s each)
     ("explicit", tol(1e-4, integrator="arkode_erk"), "equilibrium"),
 ]
 SINGLE = {"explicit"}  # rows run once instead of as an ensemble
-STOCK = 8  # index of CVODE's stock solver in SETTINGS
+STOCK = 9  # index of CVODE's stock solver in SETTINGS
 TARGET_MS = 100.0  # issue 4: the active 300 ms run on one core
 
 
@@ -103,7 +106,7 @@ def equilibrium_ms(model, repeat=5):
 
 
 def describe(kw):
-    return ", ".join(f"{k}={v:g}" if not isinstance(v, str) else v for k, v in kw.items())
+    return ", ".join(v if isinstance(v, str) else f"{k}={v}" if v is None else f"{k}={v:g}" for k, v in kw.items())
 
 
 def main():

@@ -59,11 +59,13 @@ void nm_jdir_point(const nm_model *m, nm_data *d, int b, const double *x, const 
 void nm_jdir_angular(const nm_model *m, nm_data *d, int b, const double *a);
 void nm_jdir_end(const nm_model *m, nm_data *d, double k, double c, double *g_out);
 
-/* Rate at which a contact's trial force relaxes onto a branch, 1/s (a 10
- * us time constant: the thesis's hysteresis has none, and 1e4 gave the same
- * peak head rotation to 1e-5 but twice the implicit steps; explicit steps
- * must stay below about 25 us); see nm_contact.c. */
-#define NM_CONTACT_RELAX 1e5
+/* Rate at which a contact's trial force relaxes onto a branch, 1/s (a 5 us
+ * time constant: the thesis's hysteresis has none). On the NBDL runs 2e5
+ * took 12-19 % less work than 1e5 and 1e4 twice the steps (the peak head
+ * rotation the same to 1e-4); 1e6 took 2-3x the Newton failures
+ * (docs/benchmarks.md, session 6). Explicit steps must stay below about
+ * 12 us; see nm_contact.c. */
+#define NM_CONTACT_RELAX 2e5
 
 /* Track the element with the largest load for error messages. */
 void nm_note_load(nm_data *d, int family, int index, double load);

@@ -223,8 +223,8 @@ static nm_status run_one(const nm_model *m, nm_integrator method, nm_jacobian_ki
     opt.jacobian = jac;
     opt.rtol = 1e-7;
     opt.atol = 1e-9;
-    opt.step = 2e-5; /* RK4: 2500 steps, error far below the tolerance below; stable against the
-                        contact relaxation rate (1e5 /s needs h < 28 us) */
+    opt.step = 1e-5; /* RK4: 5000 steps, error far below the tolerance below; stable against the
+                        contact relaxation rate (2e5 /s needs h < 14 us) */
     st = nm_integrate(m, d, &opt, r, T_END, &err);
     const char *name = integrator_name(method);
     CHECK(st == NM_OK, "%s: status %d: %s", name, (int)st, err.msg);
