@@ -326,7 +326,7 @@ static void test_integrators_agree(void) {
       ok &= run_one(m, methods[k], k == 4 ? NM_JAC_TANGENT : NM_JAC_DQ, pos[k]) == NM_OK;
     if (ok) {
       /* All four solve the same ODE: the adaptive ones at rtol 1e-8 and
-       * atol 1e-10, RK4 at h = 20 us (omega h ~ 0.03 for the ~1000 rad/s
+       * atol 1e-10, RK4 at h = 10 us (omega h ~ 0.01 for the ~1000 rad/s
        * modes, global error ~1e-8 of the motion). C5 moves ~0.6 mm in z, so
        * agreement within 1e-4 m (0.1 mm) on its final z is a loose bound
        * (they agree to ~1e-10 m) that still catches a wrong integrator,
@@ -349,6 +349,51 @@ static void test_integrators_agree(void) {
       CHECK(fabs(z0 - 3 * SPACING) > 1e-5, "C5 final z %g did not move", z0);
     }
   }
+  nm_model_free(m);
+}
+
+/* The tangent Jacobian's velocity columns of the accelerations, d vdot /
+ * dv, at the reference state (nothing moving, so no velocity products)
+ * equal central differences of nm_rhs: M^-1 C, with C summed from the
+ * Kelvin and line dampers and M from the bodies' inertias. Built with and
+ * without LAPACK (tests/test_c_core.py), this covers both ways nm_jac.c
+ * sums them (dsyrk/dgemm or loops). */
+static void test_tangent_damping_block(void) {
+  nm_model *m = compiled_model(DEFECT_NONE);
+  if (!m) return;
+  nm_error err = {NM_OK, ""};
+  nm_data *d = nm_data_alloc(m, &err);
+  CHECK(d != NULL, "data: %s", err.msg);
+  int n = m->nstate, nq = m->nq, nv = m->nv;
+  double *y = (double *)malloc(sizeof(double) * (size_t)n), *J = (double *)malloc(sizeof(double) * (size_t)n * n);
+  double *fp = (double *)malloc(sizeof(double) * (size_t)n), *fm = (double *)malloc(sizeof(double) * (size_t)n);
+  if (d && y && J && fp && fm && set_inputs(m, d, &err) == NM_OK) {
+    memcpy(y, d->state, sizeof(double) * (size_t)n);
+    nm_status st = nm_jacobian(m, d, 0.0, y, J, n, &err);
+    CHECK(st == NM_OK, "jacobian: %s", err.msg);
+    double worst = 0, largest = 0;
+    for (int j = 0; j < nv && st == NM_OK; j++) {
+      const double h = 1e-6; /* m/s or rad/s; the accelerations are linear in v here */
+      y[nq + j] += h;
+      st = nm_rhs(m, d, 0.0, y, fp, &err);
+      y[nq + j] -= 2 * h;
+      if (st == NM_OK) st = nm_rhs(m, d, 0.0, y, fm, &err);
+      y[nq + j] += h;
+      CHECK(st == NM_OK, "rhs: %s", err.msg);
+      double norm = 0, diff = 0;
+      for (int i = nq; i < nq + nv; i++) {
+        double dq = (fp[i] - fm[i]) / (2 * h), tj = J[(size_t)(nq + j) * n + i];
+        norm += dq * dq;
+        diff += (tj - dq) * (tj - dq);
+      }
+      if (norm > 0) worst = fmax(worst, sqrt(diff / norm));
+      largest = fmax(largest, sqrt(norm));
+    }
+    CHECK(largest > 1.0, "d vdot/dv is %g at most: the dampers did not reach it", largest);
+    CHECK(worst < 1e-6, "d vdot/dv: relative column error %.3g against central differences", worst);
+  }
+  free(y), free(J), free(fp), free(fm);
+  nm_data_free(d);
   nm_model_free(m);
 }
 
@@ -489,6 +534,7 @@ int main(void) {
   test_applied_loads();
   test_compile_and_reference();
   test_integrators_agree();
+  test_tangent_damping_block();
   test_invalid_input();
   test_unstable();
   nm_model_free(NULL); /* the free functions accept NULL */
