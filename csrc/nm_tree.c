@@ -256,7 +256,7 @@ static void prescribed_pose(const nm_model *m, const nm_data *d, int i, double *
 
 void nm_tree_kinematics(const nm_model *m, nm_data *d) {
   for (int i = 0; i < m->size.nbody; i++) {
-    double *w = ws(d, i), R[9], r[3], vJ[6], Xv[6];
+    double *w = ws(d, i), R[9], r[3], vJ[6] = {0, 0, 0, 0, 0, 0}, Xv[6]; /* vJ: set for moving joints only */
     int p = m->body_parent[i];
     const double *Rp = NULL, *xp = NULL;
     double *R_w = d->xmat + 9 * i, *x_w = d->xpos + 3 * i;
