@@ -40,6 +40,8 @@ static void data_layout(const nm_model *m, nm_data *d, nm_arena *a) {
   TAKE(jac_k, (size_t)m->nv * m->nv);
   TAKE(jac_c, (size_t)m->nv * m->nv);
   TAKE(jac_tmp, (size_t)6 * nb * m->nv);
+  /* nm_jdir_end is called at most six times per Kelvin element, once per
+   * line and once per contact in one Jacobian */
   d->jac_ndir = 6 * m->size.nkelvin + m->size.nline + m->size.ncontact;
   TAKE(jac_kdir, (size_t)d->jac_ndir * m->nv);
   TAKE(jac_cdir, (size_t)d->jac_ndir * m->nv);

@@ -49,7 +49,8 @@ void nm_tree_body_jacobians(const nm_model *m, const nm_data *d, double *J);
 /* Element tangents for nm_jacobian (nm_jac.c): each family describes its
  * load directions; a direction is begun, given its body-space gradient
  * point by point, and ended with its stiffness k = df/ds and damping
- * c = df/ds' (added to d->jac_k, d->jac_c); g_out, if not NULL, receives
+ * c = df/ds' (kept in d->jac_kdir, d->jac_cdir and summed into d->jac_k,
+ * d->jac_c by nm_jacobian); g_out, if not NULL, receives
  * the direction's gradient in the velocities (nv). */
 void nm_kelvin_tangents(const nm_model *m, nm_data *d);
 void nm_line_tangents(const nm_model *m, nm_data *d);
@@ -61,10 +62,11 @@ void nm_jdir_end(const nm_model *m, nm_data *d, double k, double c, double *g_ou
 
 /* Rate at which a contact's trial force relaxes onto a branch, 1/s (a 5 us
  * time constant: the thesis's hysteresis has none). On the NBDL runs 2e5
- * took 12-19 % less work than 1e5 and 1e4 twice the steps (the peak head
- * rotation the same to 1e-4); 1e6 took 2-3x the Newton failures
+ * took 12-19 % less work than 1e5 for the same peak head rotation to 1e-4,
+ * 1e4 twice the steps of 1e5, and 1e6 2-3x the Newton failures
  * (docs/benchmarks.md, session 6). Explicit steps must stay below about
- * 12 us; see nm_contact.c. */
+ * 14 us (RK4: 2.785 / 2e5) on any model with contacts, open ones included;
+ * docs/design.md. */
 #define NM_CONTACT_RELAX 2e5
 
 /* Track the element with the largest load for error messages. */

@@ -17,9 +17,10 @@ from .simulation import Simulation
 #: 1e-4 order 2 took 1.5-1.7x fewer evaluations on the NBDL runs (see
 #: Simulation, max_order). CVODE's default Newton coefficient 0.1 leaves
 #: residuals that keep those modes ringing at the tolerance's level; at 0.03
-#: the NBDL runs take 13-46 % fewer steps, with a step count that no longer
-#: jumps by up to 2x when the tolerance moves by 2 % (see Simulation,
-#: newton_tol). Measured on the NBDL frontal run from equilibrium: the peak
+#: the NBDL runs take 13-46 % fewer steps, and at rtol 1e-3 to 2e-3 the step
+#: count varies by 30-40 % across tolerances 2 % apart instead of up to 2x
+#: (at 5e-3 and looser, single runs still take twice the median; see
+#: Simulation, newton_tol). Measured on the NBDL frontal run from equilibrium: the peak
 #: head angle moves by at most 0.03 % (0.02 deg) when both tolerances are
 #: tightened 10x (docs/benchmarks.md, sessions 5 and 6).
 DEFAULT_SOLVER = dict(integrator="cvode_bdf", rtol=1e-4, atol=1e-4, max_order=2, newton_tol=0.03)

@@ -243,9 +243,9 @@ class Simulation:
     max_step, first_step : float
         s; 0 leaves them to the integrator.
     step : float
-        Fixed step of RK4, s. With contacts carrying load it must stay
-        below about 14 us: the contacts' hysteresis states relax onto their
-        branches at 2e5 /s (docs/design.md).
+        Fixed step of RK4, s. On a model with contacts, open or closed, it
+        must stay below about 14 us: the contacts' hysteresis states relax
+        at 2e5 /s (docs/design.md).
     max_num_steps : int
         Limit on the steps of one run.
     jacobian : {"tangent", "dq"}

@@ -62,10 +62,14 @@ def assert_tangent_exact(sim, model, y, t=0.0):
     return Jd
 
 
-def chain_builder(rest_lengths=None, kelvin_offsets=None):
+KELVIN_STIFFNESS = (2e5, 3e5, 5e5, 40.0, 60.0, 30.0)  # N/m (x, y, z), N m/rad (rx, ry, rz)
+
+
+def chain_builder(rest_lengths=None, kelvin_offsets=None, stiff=KELVIN_STIFFNESS):
     """Fixed base -> free -> spherical -> revolute chain with Kelvin
     elements and springs through sliding points; rest lengths and Kelvin
-    curve zeros as given (None: at the reference configuration)."""
+    curve zeros as given (None: at the reference configuration), Kelvin
+    slopes ``stiff`` per coordinate."""
     b = nm.ModelBuilder()
     b.add_body("base", parent="world", joint="fixed", mass=1.0, inertia=(0.01, 0.01, 0.01))
     b.add_body("a", parent="base", joint="free", mass=0.5, inertia=(1e-3, 2e-3, 1.5e-3), com=(0.01, 0.0, 0.02),
@@ -74,7 +78,6 @@ def chain_builder(rest_lengths=None, kelvin_offsets=None):
                pos=(0.01, 0.0, 0.04))
     b.add_body("c", parent="b", joint="revolute", axis=(0.0, 1.0, 0.0), mass=0.2, inertia=(2e-4, 2e-4, 1e-4),
                pos=(0.0, 0.01, 0.03))
-    stiff = [2e5, 3e5, 5e5, 40.0, 60.0, 30.0]
     for k, (b1, b2) in enumerate((("base", "a"), ("a", "b"))):
         off = kelvin_offsets[k] if kelvin_offsets is not None else np.zeros(6)
         b.add_kelvin(f"kelvin_{b1}_{b2}", b1, b2, pos1=(0.0, 0.01, 0.04 if b1 == "base" else 0.035),
@@ -104,16 +107,21 @@ def rotated_state(model):
     return y
 
 
-def test_tangent_is_exact_where_nothing_is_loaded():
+@pytest.mark.parametrize("stiff", [KELVIN_STIFFNESS, (2e5, -3e5, 5e5, -40.0, 60.0, -30.0)],
+                         ids=["stiffening", "some-softening"])
+def test_tangent_is_exact_where_nothing_is_loaded(stiff):
     """At rest in a turned configuration where every element's load is zero
     (rest lengths and curve zeros moved there) the tangent Jacobian has
-    nothing to leave out: every block equals the difference quotients."""
-    probe = chain_builder().build()
+    nothing to leave out: every block equals the difference quotients.
+    With some Kelvin slopes negative (as a muscle past its optimal length
+    has) the element directions that add to the stiffness K are summed as
+    well as those that subtract (nm_jac.c keeps them apart)."""
+    probe = chain_builder(stiff=stiff).build()
     y = rotated_state(probe)
     out = nm.Simulation(probe)._core.evaluate(0.0, y)
     lengths = out["line"].reshape(-1, 9)[:, 0]
     deformation = out["kelvin"].reshape(-1, 18)[:, :6]
-    model = chain_builder(rest_lengths=lengths, kelvin_offsets=deformation).build()
+    model = chain_builder(rest_lengths=lengths, kelvin_offsets=deformation, stiff=stiff).build()
     sim = nm.Simulation(model)
     loads = sim._core.evaluate(0.0, y)
     assert np.abs(loads["bforce"]).max() < 1e-9  # truly unloaded
@@ -190,14 +198,17 @@ def ligamentous_frontal_reference():
 
 
 @pytest.mark.parametrize("jacobian", ["dq", "tangent"])
-def test_block_elimination_solves_the_same_newton_systems(jacobian, ligamentous_frontal_reference):
-    """The block linear solver (coordinates and contact states eliminated,
-    exact) and one dense LU of the whole Newton matrix give the same
-    integration to within the tolerance: the ligamentous neck (47 contact
-    states) through the first 150 ms of the frontal impact, both within
-    2e-3 deg of the converged history at rtol 1e-6. The two differ in
-    rounding only, which changes the step sequence: measured 1.3e-3 deg
-    and less from the reference, 1.2e-3 deg at most from each other."""
+def test_block_and_dense_solvers_converge_alike(jacobian, ligamentous_frontal_reference):
+    """Integrations with the block linear solver (coordinates and contact
+    states eliminated, exact) and with one dense LU of the whole Newton
+    matrix both converge: the ligamentous neck (47 contact states) through
+    the first 150 ms of the frontal impact, each within 2e-3 deg of the
+    converged history at rtol 1e-6. The two solvers differ in rounding
+    only, which changes the step sequence, so their runs differ by about
+    their own global error: measured 1.3e-3 deg and less from the
+    reference, 1.2e-3 deg at most from each other. That the elimination
+    solves the Newton systems exactly is
+    test_block_solver_solves_newton_systems_exactly."""
     model = nm.load_model("vanderhorst2002_ligamentous")
     ref = ligamentous_frontal_reference
     assert ref.max() > 20.0  # the head has rotated well into the impact

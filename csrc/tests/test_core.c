@@ -352,13 +352,46 @@ static void test_integrators_agree(void) {
   nm_model_free(m);
 }
 
-/* The tangent Jacobian's velocity columns of the accelerations, d vdot /
- * dv, at the reference state (nothing moving, so no velocity products)
- * equal central differences of nm_rhs: M^-1 C, with C summed from the
- * Kelvin and line dampers and M from the bodies' inertias. Built with and
- * without LAPACK (tests/test_c_core.py), this covers both ways nm_jac.c
- * sums them (dsyrk/dgemm or loops). */
-static void test_tangent_damping_block(void) {
+/* Largest relative column error, over columns [c0, c1) of the rows
+ * [r0, r1) of the accelerations, between the tangent Jacobian J (n x n,
+ * column-major) and central differences of nm_rhs in y; -1 if an
+ * evaluation failed. *largest gets the largest column norm. */
+static double jacobian_columns_error(const nm_model *m, nm_data *d, double *y, const double *J, int c0, int c1,
+                                     double h, double *fp, double *fm, double *largest) {
+  int n = m->nstate, r0 = m->nq, r1 = m->nq + m->nv;
+  double worst = 0;
+  nm_error err = {NM_OK, ""};
+  *largest = 0;
+  for (int j = c0; j < c1; j++) {
+    double y0 = y[j];
+    y[j] = y0 + h;
+    nm_status st = nm_rhs(m, d, 0.0, y, fp, &err);
+    y[j] = y0 - h;
+    if (st == NM_OK) st = nm_rhs(m, d, 0.0, y, fm, &err);
+    y[j] = y0;
+    if (st != NM_OK) return -1;
+    double norm = 0, diff = 0;
+    for (int i = r0; i < r1; i++) {
+      double dq = (fp[i] - fm[i]) / (2 * h), tj = J[(size_t)j * n + i];
+      norm += dq * dq;
+      diff += (tj - dq) * (tj - dq);
+    }
+    if (norm > 0) worst = fmax(worst, sqrt(diff / norm));
+    *largest = fmax(*largest, sqrt(norm));
+  }
+  return worst;
+}
+
+/* The tangent Jacobian's accelerations against central differences of
+ * nm_rhs where it leaves nothing out: at the reference state (nothing
+ * moving, so no velocity products), d vdot / dv = M^-1 C from the Kelvin
+ * and line dampers; and with every load zero (L_short at its reference
+ * length, the contact opened by 1 mm, gravity off) and the rotational
+ * Kelvin slopes made negative, d vdot / dq = M^-1 K P with directions that
+ * subtract from K and directions that add to it. Built with and without
+ * LAPACK (tests/test_c_core.py), this covers both ways nm_jac.c sums the
+ * directions (dsyrk and dgemm, or loops). */
+static void test_tangent_blocks(void) {
   nm_model *m = compiled_model(DEFECT_NONE);
   if (!m) return;
   nm_error err = {NM_OK, ""};
@@ -371,26 +404,31 @@ static void test_tangent_damping_block(void) {
     memcpy(y, d->state, sizeof(double) * (size_t)n);
     nm_status st = nm_jacobian(m, d, 0.0, y, J, n, &err);
     CHECK(st == NM_OK, "jacobian: %s", err.msg);
-    double worst = 0, largest = 0;
-    for (int j = 0; j < nv && st == NM_OK; j++) {
-      const double h = 1e-6; /* m/s or rad/s; the accelerations are linear in v here */
-      y[nq + j] += h;
-      st = nm_rhs(m, d, 0.0, y, fp, &err);
-      y[nq + j] -= 2 * h;
-      if (st == NM_OK) st = nm_rhs(m, d, 0.0, y, fm, &err);
-      y[nq + j] += h;
-      CHECK(st == NM_OK, "rhs: %s", err.msg);
-      double norm = 0, diff = 0;
-      for (int i = nq; i < nq + nv; i++) {
-        double dq = (fp[i] - fm[i]) / (2 * h), tj = J[(size_t)(nq + j) * n + i];
-        norm += dq * dq;
-        diff += (tj - dq) * (tj - dq);
-      }
-      if (norm > 0) worst = fmax(worst, sqrt(diff / norm));
-      largest = fmax(largest, sqrt(norm));
-    }
+    double largest, worst = jacobian_columns_error(m, d, y, J, nq, nq + nv, 1e-6, fp, fm, &largest);
+    CHECK(worst >= 0, "rhs failed");
     CHECK(largest > 1.0, "d vdot/dv is %g at most: the dampers did not reach it", largest);
     CHECK(worst < 1e-6, "d vdot/dv: relative column error %.3g against central differences", worst);
+
+    /* unloaded, with softening rotational Kelvin curves */
+    m->line_rest[1] = d->line_out[NM_LINE_NFIELD * 1]; /* L_short's length here (last evaluated at y) */
+    m->contact_pos[5] += 0.001;                        /* the contact point 1 mm above its plane */
+    for (int k = 0; k < 2; k++) m->curve_y[m->curve_adr[C_ROT] + k] *= -1.0;
+    double g0[3] = {0, 0, 0};
+    int n0[3] = {0, 0, 0};
+    const double *none[3] = {NULL, NULL, NULL};
+    st = nm_data_set_field(d, g0, n0, none, none, &err);
+    CHECK(st == NM_OK, "field: %s", err.msg);
+    st = nm_forward(m, d, &err);
+    double maxload = 0;
+    for (int i = 0; i < 6 * m->size.nbody; i++) maxload = fmax(maxload, fabs(d->bforce[i]));
+    /* round-off only: the Kelvin deformations are ~1e-13 at the reference */
+    CHECK(st == NM_OK && maxload < 1e-6, "unloaded state: largest body load %g", maxload);
+    st = nm_jacobian(m, d, 0.0, y, J, n, &err);
+    CHECK(st == NM_OK, "jacobian: %s", err.msg);
+    worst = jacobian_columns_error(m, d, y, J, 0, nq, 1e-7, fp, fm, &largest);
+    CHECK(worst >= 0, "rhs failed");
+    CHECK(largest > 1e3, "d vdot/dq is %g at most: the stiffness did not reach it", largest);
+    CHECK(worst < 1e-6, "d vdot/dq: relative column error %.3g against central differences", worst);
   }
   free(y), free(J), free(fp), free(fm);
   nm_data_free(d);
@@ -534,7 +572,7 @@ int main(void) {
   test_applied_loads();
   test_compile_and_reference();
   test_integrators_agree();
-  test_tangent_damping_block();
+  test_tangent_blocks();
   test_invalid_input();
   test_unstable();
   nm_model_free(NULL); /* the free functions accept NULL */
