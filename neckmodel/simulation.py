@@ -289,7 +289,8 @@ class Simulation:
         leaves behind keeps the neck's lightly damped vertebral modes
         ringing at the level of the tolerance, so the error test cuts steps
         for noise; a tighter iteration costs a little more per step and
-        takes far fewer, steadier steps (docs/benchmarks.md, session 6).
+        takes fewer, steadier steps (13-46 % fewer on the NBDL runs;
+        docs/benchmarks.md, session 6).
     """
 
     def __init__(self, model, integrator="cvode_bdf", rtol=1e-6, atol=1e-8, max_step=0.0, first_step=0.0,
@@ -318,7 +319,10 @@ class Simulation:
         elif integrator not in MAX_ORDER:
             raise ValueError(f"newton_tol: only the CVODE integrators have a Newton iteration, not '{integrator}'")
         else:
-            newton_tol = float(newton_tol)
+            try:
+                newton_tol = float(newton_tol)
+            except (TypeError, ValueError):
+                raise TypeError(f"newton_tol must be a number or None, not {newton_tol!r}") from None
             if not 0.0 < newton_tol <= 1.0:
                 raise ValueError(f"newton_tol {newton_tol:g}: must be in (0, 1] (None: CVODE's default 0.1)")
         self.model = model

@@ -182,6 +182,12 @@ def test_bad_newton_tol(integrator, tol, message):
         nm.Simulation(model, integrator=integrator, newton_tol=tol)
 
 
+def test_newton_tol_must_be_a_number():
+    model = base_builder().build()
+    with pytest.raises(TypeError, match="newton_tol must be a number or None, not 'tight'"):
+        nm.Simulation(model, newton_tol="tight")
+
+
 @pytest.mark.parametrize("method,tol,message", [
     (0, -0.5, "newton_tol -0.5: must be in \\(0, 1\\]"),
     (0, math.inf, "newton_tol inf: must be in \\(0, 1\\]"),
