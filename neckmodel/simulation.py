@@ -229,6 +229,18 @@ class Results:
                 f"{self.integrator}, {self.nsteps} steps, {self.nrhs} evaluations, {self.wall_time * 1e3:.1f} ms>")
 
 
+def _cvode_option(name, value, integrator, convert, kind, purpose):
+    """A CVODE-only setting given by the user, converted by ``convert``;
+    errors name the setting (ValueError for another integrator, TypeError
+    for a value ``convert`` refuses)."""
+    if integrator not in MAX_ORDER:
+        raise ValueError(f"{name}: only the CVODE integrators have {purpose}, not '{integrator}'")
+    try:
+        return convert(value)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be {kind} or None, not {value!r}") from None
+
+
 class Simulation:
     """Per-run data of a model, its inputs and integrator settings.
 
@@ -304,25 +316,16 @@ class Simulation:
             raise ValueError(f"unknown linear_solver '{linear_solver}' (one of {', '.join(LINEAR_SOLVERS)})")
         if max_order is None:
             max_order = 0  # CVODE's own
-        elif integrator not in MAX_ORDER:
-            raise ValueError(f"max_order: only the CVODE integrators have an order to limit, not '{integrator}'")
         else:
-            try:
-                max_order = operator.index(max_order)
-            except TypeError:
-                raise TypeError(f"max_order must be an integer or None, not {max_order!r}") from None
+            max_order = _cvode_option("max_order", max_order, integrator, operator.index, "an integer",
+                                      "an order to limit")
             if not 1 <= max_order <= MAX_ORDER[integrator]:
                 raise ValueError(f"max_order {max_order}: {integrator} takes 1 to {MAX_ORDER[integrator]} "
                                  "(None: CVODE's default)")
         if newton_tol is None:
             newton_tol = 0.0  # CVODE's own
-        elif integrator not in MAX_ORDER:
-            raise ValueError(f"newton_tol: only the CVODE integrators have a Newton iteration, not '{integrator}'")
         else:
-            try:
-                newton_tol = float(newton_tol)
-            except (TypeError, ValueError):
-                raise TypeError(f"newton_tol must be a number or None, not {newton_tol!r}") from None
+            newton_tol = _cvode_option("newton_tol", newton_tol, integrator, float, "a number", "a Newton iteration")
             if not 0.0 < newton_tol <= 1.0:
                 raise ValueError(f"newton_tol {newton_tol:g}: must be in (0, 1] (None: CVODE's default 0.1)")
         self.model = model
